@@ -1,0 +1,50 @@
+# Set-up, demo, tests and benchmarks. Every target installs what it is missing and is idempotent.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+DEMO_DIR ?= demo
+export WM_PROJECT_DIR ?= /usr/share/openfoam
+# Open MPI refuses root without these (CI runs as root).
+export OMPI_ALLOW_RUN_AS_ROOT := 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+export MPLBACKEND := Agg
+
+.PHONY: all setup openfoam venv models demo test lint bench clean-demo
+
+all: setup
+
+setup: openfoam venv models
+
+# Debian's OpenFOAM v1912 (binaries in /usr/bin, etc files in /usr/share/openfoam).
+openfoam: /usr/bin/pisoFoam
+/usr/bin/pisoFoam:
+	$(SUDO) apt-get update
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends openfoam openmpi-bin
+
+venv: $(VENV)/.installed
+$(VENV)/.installed: pyproject.toml
+	[ -x $(VPY) ] || $(PY) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --upgrade pip
+	$(VPY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+# The project's own LES models (DOEM, MSM); cached, so a second call does nothing.
+models: openfoam venv
+	$(VPY) -m foamcases build-models
+
+demo: setup
+	$(VPY) -m foamcases demo --dir $(DEMO_DIR)
+
+lint: venv
+	$(VPY) -m ruff check foamcases analysis hrsph_ref tests benchmarks
+
+test: setup lint
+	$(VPY) -m pytest -q -ra
+
+bench: setup
+	$(VPY) -m benchmarks
+
+clean-demo:
+	rm -rf $(DEMO_DIR)

@@ -1,0 +1,1 @@
+"""Hybrid remeshed SPH: a NumPy reference implementation with numba hot paths."""
