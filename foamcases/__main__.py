@@ -1,0 +1,175 @@
+"""Command line: python -m foamcases new | run | info | build-models."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from .dictionaries import CaseExistsError, read_case, write_case
+from .runner import RunError, has_results, latest_time, run_case
+from .spec import MODELS, PRESETS, CaseSpec, Resolution, SpecError
+
+FIELD_TYPES = {f.name: f.type for f in dataclasses.fields(CaseSpec)}
+
+
+def _parse_set(items: list[str]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for item in items:
+        if "=" not in item:
+            raise SpecError(f"--set takes NAME=VALUE, got {item!r}")
+        key, val = item.split("=", 1)
+        if key not in FIELD_TYPES or key in ("resolution", "extra"):
+            names = ", ".join(k for k in FIELD_TYPES if k not in ("resolution", "extra"))
+            raise SpecError(f"--set: unknown parameter {key!r}; known: {names}")
+        typ = str(FIELD_TYPES[key])
+        if "str" in typ:
+            out[key] = val
+        elif typ.startswith("int"):
+            out[key] = int(val)
+        else:
+            out[key] = None if val.lower() == "none" else float(val)
+    return out
+
+
+def cmd_new(a: argparse.Namespace) -> int:
+    kw: dict[str, object] = {
+        "opening": a.opening, "model": a.model, "mesh": a.mesh, "np": a.np, "Re": a.re,
+        "T_1": a.t1, "T_2": a.t2, "max_co": a.max_co, "dt": a.dt,
+        "inlet_intensity": a.intensity, "write_interval_T": a.write_interval,
+    }
+    kw = {k: v for k, v in kw.items() if v is not None}
+    kw.update(_parse_set(a.set or []))
+    if a.resolution:
+        vals = [int(x) for x in a.resolution.split(",")]
+        names = [f.name for f in dataclasses.fields(Resolution)]
+        if len(vals) != len(names):
+            raise SpecError(f"--resolution takes {len(names)} integers: {','.join(names)}")
+        kw["resolution"] = Resolution(*vals)
+    spec = CaseSpec(**kw)  # type: ignore[arg-type]
+    print(f"Case {a.case_dir}: opening {spec.opening:g}, model {spec.model}, mesh "
+          f"{spec.mesh_name}, {spec.cells} cells, {spec.np} rank(s)")
+    write_case(spec, Path(a.case_dir), force=a.force)
+    d = spec.derived()
+    print(f"  nu = {d['nu']:.4g}, S_d = {d['S_d']:.4g}, h = {d['h']:.4g} R, R_i = {d['R_i']:.4g} R,"
+          f" L_c = {d['L_c']:g} R")
+    print(f"  endTime t = {spec.end_time:g} (T_2 = {spec.T_2:g}), averaging from t = "
+          f"{spec.start_average:g} (T_1 = {spec.T_1:g}), dt0 = {spec.dt_initial:.3g}, "
+          f"about {spec.steps_estimate} steps")
+    print(f"  written; run with: python -m foamcases run {a.case_dir}   "
+          f"(or: cd {a.case_dir} && ./Allrun)")
+    return 0
+
+
+def cmd_run(a: argparse.Namespace) -> int:
+    info = run_case(Path(a.case_dir), resume=a.resume, force=a.force, progress=not a.quiet)
+    print(json.dumps(info, indent=2))
+    return 0
+
+
+def _mesh_cells(case: Path) -> int | None:
+    owner = case / "constant/polyMesh/owner"
+    if not owner.exists():
+        return None
+    with owner.open() as fh:
+        head = fh.read(2000)
+    import re
+
+    m = re.search(r"nCells:\s*(\d+)", head)
+    return int(m.group(1)) if m else None
+
+
+def cmd_info(a: argparse.Namespace) -> int:
+    case = Path(a.case_dir)
+    spec, record = read_case(case)
+    d = spec.derived()
+    if a.json:
+        out = {"spec": spec.to_dict(), "derived": d, "mesh_cells": _mesh_cells(case),
+               "latest_time": latest_time(case)}
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"Case {case.resolve()} (foamcases {record.get('foamcases_version')}, "
+          f"created {record.get('created')})")
+    print("Parameters:")
+    for k, v in spec.to_dict().items():
+        print(f"  {k:18s} {v}")
+    print("Derived:")
+    for k, v in d.items():
+        print(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")
+    cells = _mesh_cells(case)
+    print(f"Mesh: {'not generated yet' if cells is None else f'{cells} cells'}"
+          f" (stated {spec.cells})")
+    t = latest_time(case)
+    frac = t / spec.end_time
+    print(f"Progress: latest time t = {t:g} (T = {t / spec.t_scale:.4g}) of {spec.end_time:g}"
+          f" ({100 * frac:.1f} %)" + ("" if has_results(case) else ", not run yet"))
+    run_json = case / "run.json"
+    if run_json.exists():
+        r = json.loads(run_json.read_text())
+        tot = r.get("total", r)
+        print(f"Cost so far: {tot['steps']} steps, {tot['wall_s']:.1f} s wall, "
+              f"{tot['cpu_s']:.1f} core s, last status {r['status']}")
+    return 0
+
+
+def cmd_build(argv: list[str]) -> int:
+    from .build import main as build_main
+
+    return build_main(argv)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m foamcases", description=__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    n = sub.add_parser("new", help="generate a case directory")
+    n.add_argument("case_dir")
+    n.add_argument("--opening", type=float, help="port opening in (0, 1] (default 1.0)")
+    n.add_argument("--model", choices=MODELS, help="LES model (default LDOEM)")
+    n.add_argument("--mesh", choices=PRESETS, help="mesh preset (default coarse)")
+    n.add_argument("--resolution", help="explicit cells n_t,n_ra,n_rb,n_rc,n_zl,n_zp,n_zc,n_ze")
+    n.add_argument("--np", type=int, help="MPI ranks (default 1)")
+    n.add_argument("--re", type=float, help="Reynolds number 2 R V_b / nu (default 1e5)")
+    n.add_argument("--t1", type=float, help="start of averaging, T units (default 25)")
+    n.add_argument("--t2", type=float, help="end time, T units (default 30)")
+    n.add_argument("--max-co", type=float, help="max Courant number (default 0.8)")
+    n.add_argument("--dt", type=float, help="fixed time step in t units (default: adjustable)")
+    n.add_argument("--intensity", type=float, help="inlet turbulence intensity (default 0)")
+    n.add_argument("--write-interval", type=float, help="write interval in T units (default 1)")
+    n.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="any other CaseSpec parameter, e.g. --set L_e=6")
+    n.add_argument("--force", action="store_true", help="replace an existing directory")
+    n.set_defaults(func=cmd_new)
+    r = sub.add_parser("run", help="mesh and run a case (Allrun with progress)")
+    r.add_argument("case_dir")
+    r.add_argument("--resume", action="store_true", help="continue from the latest time")
+    r.add_argument("--force", action="store_true", help="delete earlier results and restart")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_run)
+    i = sub.add_parser("info", help="parameters, derived numbers, cell count, progress")
+    i.add_argument("case_dir")
+    i.add_argument("--json", action="store_true")
+    i.set_defaults(func=cmd_info)
+    sub.add_parser("build-models", help="compile the project's DOEM and MSM library",
+                   add_help=False)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "build-models":
+        return cmd_build(argv[1:])
+    a = parser().parse_args(argv)
+    try:
+        return a.func(a)
+    except (SpecError, CaseExistsError, FileNotFoundError, NotImplementedError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

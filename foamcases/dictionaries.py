@@ -1,0 +1,275 @@
+"""Fill the templates in templates/ from a CaseSpec, write a case directory, check it with PyFoam."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import shutil
+from pathlib import Path
+
+from . import __version__
+from .mesh import blockmesh_fields
+from .models import model as les_model
+from .spec import MONITOR_OVER_R, PLANES_Z_OVER_R, PROFILE_PLANES, CaseSpec
+
+TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+DICTIONARIES = (
+    "system/blockMeshDict",
+    "system/controlDict",
+    "system/fvSchemes",
+    "system/fvSolution",
+    "system/decomposeParDict",
+    "constant/transportProperties",
+    "constant/turbulenceProperties",
+    "0/U",
+    "0/p",
+    "0/k",
+    "0/nut",
+)
+SCRIPTS = ("Allrun", "Allclean", "job.slurm")
+# Planes sit a hair above their nominal z so a plane never coincides with a layer of faces.
+PLANE_OFFSET = 1e-6
+# Points along a profile line (SPEC A.6: x from -R to R at y = 0).
+LINE_POINTS = 201
+
+
+class CaseExistsError(FileExistsError):
+    pass
+
+
+def render(text: str, values: dict[str, object]) -> str:
+    """Replace @{name} placeholders; an unknown or missing name is an error, not a blank."""
+    out = text
+    for key, val in values.items():
+        out = out.replace("@{" + key + "}", str(val))
+    if "@{" in out:
+        start = out.index("@{")
+        raise KeyError(f"template placeholder left unfilled: {out[start:out.index('}', start) + 1]}")
+    return out
+
+
+def decomposition(np_: int) -> tuple[int, int, int]:
+    """Hierarchical split: slabs along the cylinder axis, then halves across it."""
+    nx = ny = 1
+    nz = np_
+    while nz > 8 and nz % 2 == 0:
+        if nx <= ny:
+            nx *= 2
+        else:
+            ny *= 2
+        nz //= 2
+    return nx, ny, nz
+
+
+def library_path() -> Path:
+    from .build import library_file  # built by `python -m foamcases build-models`
+
+    return library_file()
+
+
+def _vec(*c: float) -> str:
+    return " ".join(f"{x:.10g}" for x in c)
+
+
+def _sample_fields(has_k: bool) -> str:
+    fields = ["U", "UMean", "UPrime2Mean", "p", "pMean", "nut", "nutMean"]
+    if has_k:
+        fields += ["k", "kMean"]
+    return " ".join(fields)
+
+
+def _average_fields(has_k: bool) -> str:
+    names = [("U", True), ("p", True), ("nut", False)] + ([("k", False)] if has_k else [])
+    return "\n".join(
+        f"            {n} {{ mean on; prime2Mean {'on' if p2 else 'off'}; base time; }}"
+        for n, p2 in names
+    )
+
+
+def plane_dicts(spec: CaseSpec) -> str:
+    out = []
+    for k, zr in enumerate(PLANES_Z_OVER_R):
+        z = zr * spec.R + PLANE_OFFSET * spec.R
+        out.append(
+            f"            z{k}\n            {{\n                type cuttingPlane;\n"
+            f"                planeType pointAndNormal;\n"
+            f"                pointAndNormalDict {{ point ({_vec(0, 0, z)}); normal (0 0 1); }}\n"
+            f"                interpolate false;\n            }}"
+        )
+    out.append(
+        "            meridional\n            {\n                type cuttingPlane;\n"
+        "                planeType pointAndNormal;\n"
+        f"                pointAndNormalDict {{ point ({_vec(0, PLANE_OFFSET * spec.R, 0)}); "
+        "normal (0 1 0); }\n"
+        "                interpolate false;\n            }"
+    )
+    return "\n".join(out)
+
+
+def line_dicts(spec: CaseSpec) -> str:
+    out = []
+    for k in PROFILE_PLANES:
+        z = PLANES_Z_OVER_R[k] * spec.R
+        out.append(
+            f"            z{k}\n            {{\n                type uniform;\n"
+            f"                axis x;\n                start ({_vec(-spec.R, 0, z)});\n"
+            f"                end ({_vec(spec.R, 0, z)});\n"
+            f"                nPoints {LINE_POINTS};\n            }}"
+        )
+    # Just inside the liner, for the separation zone (sign of the mean V_z next to the wall).
+    rw = spec.R * 0.98
+    out.append(
+        "            wall\n            {\n                type uniform;\n"
+        f"                axis z;\n                start ({_vec(rw, 0, 0)});\n"
+        f"                end ({_vec(rw, 0, spec.L_c)});\n"
+        f"                nPoints {4 * LINE_POINTS};\n            }}"
+    )
+    return "\n".join(out)
+
+
+def inlet_u(spec: CaseSpec) -> str:
+    if spec.inlet_intensity > 0:
+        raise NotImplementedError(
+            "inlet_intensity > 0 (white-noise inlet) is not implemented yet; use 0 (the default, "
+            "which the thesis found to give the same results)"
+        )
+    lines = [
+        "type            cylindricalInletVelocity;",
+        "origin          (0 0 0);",
+        "axis            (0 0 1);",
+        "axialVelocity   constant 0;",
+        f"radialVelocity  constant {-spec.V_r_i:.10g};",
+        f"rpm             constant {spec.rpm:.10g};",
+        "value           uniform (0 0 0);",
+    ]
+    return "\n".join("        " + s for s in lines)
+
+
+def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
+    m = les_model(spec.model)
+    libs = ""
+    if m.own_library:
+        lib = library_path()
+        if not lib.exists():
+            raise FileNotFoundError(
+                f"model {spec.model} needs the project's LES library {lib}: "
+                "run `python -m foamcases build-models` first"
+            )
+        libs = f'"{lib}"'
+    adjustable = spec.dt is None
+    u_speed = math.hypot(spec.V_r_i, spec.V_theta_i)
+    k_inlet = 1.5 * (spec.inlet_intensity * u_speed) ** 2
+    vals: dict[str, object] = {
+        "version": __version__,
+        "case_name": case_name,
+        "t_scale": f"{spec.t_scale:g}",
+        "T_1": spec.T_1,
+        "T_2": spec.T_2,
+        "end_time": f"{spec.end_time:.10g}",
+        "dt": f"{spec.dt_initial:.6g}",
+        "write_control": "adjustableRunTime" if adjustable else "runTime",
+        "write_interval": f"{spec.write_interval:.10g}",
+        "write_interval_T": spec.write_interval_T,
+        "write_precision": 12,
+        "adjust_time_step": "yes" if adjustable else "no",
+        "max_co": spec.max_co,
+        "max_dt": f"{min(spec.write_interval, 0.05 * spec.t_scale):.6g}",
+        "libs": libs,
+        "start_average": f"{spec.start_average:.10g}",
+        "average_fields": _average_fields(m.has_k),
+        "monitor": _vec(*(c * spec.R for c in MONITOR_OVER_R)),
+        "sample_fields": _sample_fields(m.has_k),
+        "planes": plane_dicts(spec),
+        "lines": line_dicts(spec),
+        "div_U": "linear",
+        "n_correctors": 2,
+        "n_nonorth": 0,
+        "np": spec.np,
+        "decomp_n": _vec(*decomposition(spec.np)),
+        "Re": f"{spec.Re:g}",
+        "nu": f"{spec.nu:.10g}",
+        "model_doc": m.doc,
+        "les_model": m.foam_type,
+        "model_coeffs": "\n".join("    " + s for s in m.coeffs.splitlines()),
+        "V_r_i": spec.V_r_i,
+        "V_theta_i": spec.V_theta_i,
+        "rpm": f"{spec.rpm:.6g}",
+        "inlet_U": inlet_u(spec),
+        "intensity": spec.inlet_intensity,
+        "k_init": f"{max(k_inlet, 1e-8):.6g}",
+        "k_inlet": f"{k_inlet:.6g}",
+        "cells": spec.cells,
+        "steps": spec.steps_estimate,
+    }
+    vals.update(blockmesh_fields(spec))
+    # Cluster estimate, from benchmarks/foamcases_cost.md (core seconds per cell-step).
+    core_s = spec.cells * spec.steps_estimate * CORE_SECONDS_PER_CELL_STEP
+    hours = core_s / 3600.0
+    wall_h = max(1.0, 1.5 * hours / spec.np)
+    vals["core_hours"] = f"{hours:.3g}"
+    vals["wall_limit"] = f"{int(wall_h):d}:{int((wall_h % 1) * 60):02d}:00"
+    return vals
+
+
+# Measured on the 2-core development machine (benchmarks/foamcases_cost.md).
+CORE_SECONDS_PER_CELL_STEP = 4.0e-6
+
+
+def check_with_pyfoam(path: Path) -> None:
+    """Parse a written dictionary with PyFoam; a syntax error is raised, not written silently."""
+    from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
+
+    try:
+        parsed = ParsedParameterFile(str(path), noHeader=False)
+        _ = parsed.content
+    except Exception as exc:  # PyFoam raises its own parse errors
+        raise ValueError(f"generated dictionary {path} is not valid OpenFOAM syntax: {exc}") from exc
+
+
+def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool = True) -> Path:
+    """Write a complete case directory. Refuses an existing directory unless force."""
+    case_dir = Path(case_dir)
+    if case_dir.exists() and any(case_dir.iterdir()):
+        if not force:
+            raise CaseExistsError(
+                f"{case_dir} exists and is not empty: choose another directory or pass --force "
+                "(which deletes it)"
+            )
+        shutil.rmtree(case_dir)
+    values = template_values(spec, case_dir.name)
+    case_dir.mkdir(parents=True, exist_ok=True)
+    for rel in DICTIONARIES:
+        text = render((TEMPLATES / rel).read_text(), values)
+        out = case_dir / rel
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text)
+        if check and rel != "system/blockMeshDict":  # large and regular; blockMesh checks it
+            check_with_pyfoam(out)
+    for rel in SCRIPTS:
+        out = case_dir / rel
+        out.write_text(render((TEMPLATES / rel).read_text(), values))
+        out.chmod(0o755)
+    (case_dir / "case.foam").write_text("")  # for ParaView and pyvista's OpenFOAM reader
+    record = {
+        "foamcases_version": __version__,
+        "openfoam": "v1912",
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "name": case_dir.name,
+        "spec": spec.to_dict(),
+        "derived": spec.derived(),
+        "les_model": {"name": spec.model, "openfoam_type": les_model(spec.model).foam_type},
+        "planes_z_over_R": list(PLANES_Z_OVER_R),
+        "profile_planes": list(PROFILE_PLANES),
+        "monitor_over_R": list(MONITOR_OVER_R),
+    }
+    (case_dir / "case.json").write_text(json.dumps(record, indent=2) + "\n")
+    return case_dir
+
+
+def read_case(case_dir: Path) -> tuple[CaseSpec, dict]:
+    path = Path(case_dir) / "case.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{case_dir} is not a foamcases case: no case.json")
+    record = json.loads(path.read_text())
+    return CaseSpec.from_dict(record["spec"]), record

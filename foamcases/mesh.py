@@ -1,0 +1,38 @@
+"""blockMeshDict text from the block topology."""
+
+from __future__ import annotations
+
+from .geometry import Topology, topology
+from .spec import CaseSpec
+
+
+def _fmt(p: tuple[float, float, float]) -> str:
+    return "(" + " ".join(f"{c:.10g}" for c in p) + ")"
+
+
+def blockmesh_fields(spec: CaseSpec) -> dict[str, str]:
+    """The placeholders of templates/system/blockMeshDict."""
+    topo: Topology = topology(spec)
+    verts = topo.used_vertices()
+    index = {v: i for i, v in enumerate(verts)}
+    vlines = [f"    {_fmt(topo.vertex_position(v))}  // {i} {v}" for i, v in enumerate(verts)]
+    blines = []
+    for b in topo.blocks:
+        ids = " ".join(str(index[v]) for v in b.vertices)
+        g = " ".join(x.foam() for x in b.grading)
+        n = " ".join(str(c) for c in b.cells)
+        blines.append(f"    hex ({ids}) {b.zone} ({n}) simpleGrading ({g})")
+    elines = [f"    arc {index[a]} {index[b]} {_fmt(m)}" for a, b, m in topo.arc_edges()]
+    plines = []
+    for p in topo.patches:
+        faces = "\n".join("            (" + " ".join(str(index[v]) for v in f) + ")"
+                          for f in p.faces)
+        plines.append(f"    {p.name}\n    {{\n        type {p.kind};\n        faces\n        (\n"
+                      f"{faces}\n        );\n    }}")
+    return {
+        "scale": "1",
+        "vertices": "\n".join(vlines),
+        "blocks": "\n".join(blines),
+        "edges": "\n".join(elines),
+        "boundary": "\n".join(plines),
+    }

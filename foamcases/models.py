@@ -1,0 +1,63 @@
+"""LES model table: short name -> turbulenceProperties entries and the library they need."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class LESModel:
+    name: str
+    foam_type: str
+    coeffs: str  # the <type>Coeffs sub-dictionary, OpenFOAM syntax
+    own_library: bool  # True: needs the project's libengineLESModels.so
+    has_k: bool  # solves (or provides) a sub-grid k field, written as 0/k
+    doc: str
+
+
+MODELS: dict[str, LESModel] = {
+    "OEM": LESModel(
+        "OEM",
+        "kEqn",
+        "kEqnCoeffs\n{\n    Ck              0.094;\n    Ce              0.93;\n}",
+        False,
+        True,
+        "OEM: one-equation eddy-viscosity model (Yoshizawa), v1912 kEqn, "
+        "Ck = 0.094, Ce = 0.93 as the thesis",
+    ),
+    "LDOEM": LESModel(
+        "LDOEM",
+        "dynamicKEqn",
+        "dynamicKEqnCoeffs\n{\n    filter          simple;\n}",
+        False,
+        True,
+        "LDOEM: localised dynamic one-equation model (Kim & Menon), v1912 dynamicKEqn, "
+        "simple filter",
+    ),
+    "DOEM": LESModel(
+        "DOEM",
+        "dynamicGlobalKEqn",
+        "dynamicGlobalKEqnCoeffs\n{\n    filter          simple;\n}",
+        True,
+        True,
+        "DOEM: dynamic one-equation model, coefficients averaged over the whole domain "
+        "(as OpenFOAM 1.6 dynOneEqEddy), project library",
+    ),
+    "MSM": LESModel(
+        "MSM",
+        "mixedScale",
+        "mixedScaleCoeffs\n{\n    Cm              0.06;\n    alpha           0.5;\n"
+        "    filter          simple;\n}",
+        True,
+        True,
+        "MSM: mixed-scale model (Sagaut; Lenormand, Sagaut & Ta Phuoc 2000), "
+        "Cm = 0.06, alpha = 1/2, project library",
+    ),
+}
+
+
+def model(name: str) -> LESModel:
+    try:
+        return MODELS[name]
+    except KeyError:
+        raise ValueError(f"model must be one of {', '.join(MODELS)}, got {name!r}") from None

@@ -1,0 +1,306 @@
+"""CaseSpec: every parameter of a case (SPEC A.2-A.4), its validation and its derived numbers.
+
+All lengths are in units of the cylinder radius R and velocities in units of V_b unless the
+user sets R and V_b otherwise; OpenFOAM's time is t (R / V_b units), the non-dimensional time is
+T = t V_b / L_c.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+MODELS = ("OEM", "DOEM", "LDOEM", "MSM")
+PRESETS = ("tiny", "coarse", "medium", "paper")
+
+# Planes and lines of SPEC A.6, in units of R.
+PLANES_Z_OVER_R = (0.00, 1.72, 2.77, 3.82, 4.87, 5.93, 6.98)
+PROFILE_PLANES = (1, 3, 5)
+MONITOR_OVER_R = (0.27, 0.0, 0.55)
+
+
+class SpecError(ValueError):
+    """A parameter out of its allowed range; the message names both."""
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Cells of the block structure (see geometry.py for the topology).
+
+    n_t: cells along a quarter of the circumference (and along a side of the core square);
+    n_ra, n_rb, n_rc: radial cells of the rings core->R_e, R_e->R, R->R_i;
+    n_zl, n_zp, n_zc, n_ze: axial cells of the lower inlet annulus (below the piston top, only
+    when opening < 1), the port layer, the cylinder and the exhaust pipe.
+    """
+
+    n_t: int
+    n_ra: int
+    n_rb: int
+    n_rc: int
+    n_zl: int
+    n_zp: int
+    n_zc: int
+    n_ze: int
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise SpecError(f"resolution.{f.name} must be an integer >= 1, got {v!r}")
+        if self.n_t < 2:
+            raise SpecError(f"resolution.n_t must be >= 2, got {self.n_t}")
+
+    @classmethod
+    def from_scale(cls, n: float, spec: CaseSpec) -> Resolution:
+        """A resolution of about n cells per R in the cylinder, the same shape for every preset."""
+
+        def c(x: float) -> int:
+            return max(1, round(x))
+
+        return cls(
+            n_t=max(2, c(1.0 * n)),
+            n_ra=c(0.35 * n),
+            n_rb=c(0.5 * n),
+            n_rc=c(0.45 * n),
+            n_zl=c(0.5 * n * spec.port_height * (1.0 - spec.opening)),
+            n_zp=c(0.75 * n * spec.port_height * spec.opening),
+            n_zc=c(0.55 * n * spec.L_c),
+            n_ze=c(0.45 * n * spec.L_e),
+        )
+
+
+# Cells per R for each preset; chosen so the cell counts land where the issue asks
+# (tiny <= 20 k, coarse 100-200 k, medium ~1 M, paper ~8 M) at the default geometry.
+PRESET_SCALE = {"tiny": 7.0, "coarse": 15.0, "medium": 31.0, "paper": 62.0}
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    # geometry (SPEC A.2); R is the length scale
+    R: float = 1.0
+    opening: float = 1.0
+    h: float | None = None  # port height; None: from the design swirl number S_d_target
+    S_d_target: float = 0.22
+    R_i: float | None = None  # inlet radius; None: from continuity
+    L_c: float = 10.0
+    R_e: float = 0.5
+    L_e: float = 4.0
+    core_fraction: float = 0.7  # corner radius of the O-grid's core square, as a fraction of R_e
+    # flow (SPEC A.2-A.3)
+    V_b: float = 1.0
+    Re: float = 1.0e5
+    V_r_i: float = 0.23
+    V_theta_i: float = 0.11
+    inlet_intensity: float = 0.0
+    # model and numerics (SPEC A.4-A.5)
+    model: str = "LDOEM"
+    mesh: str = "coarse"
+    resolution: Resolution | None = None  # overrides the preset when given
+    T_1: float = 25.0
+    T_2: float = 30.0
+    max_co: float = 0.8
+    dt: float | None = None  # fixed time step (t units); None: adjustable from max_co
+    write_interval_T: float = 1.0  # time between written fields, in T units
+    np: int = 1
+    extra: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        self._validate()
+
+    # ---- validation -------------------------------------------------------------------
+    def _validate(self) -> None:
+        def positive(name: str) -> None:
+            v = getattr(self, name)
+            if v is None:
+                return
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise SpecError(f"{name} must be a positive finite number, got {v!r}")
+
+        for name in ("R", "L_c", "R_e", "L_e", "V_b", "Re", "V_r_i", "h", "R_i", "max_co",
+                     "dt", "write_interval_T", "S_d_target"):
+            positive(name)
+        if not (0.0 < self.opening <= 1.0):
+            raise SpecError(f"opening must be in (0, 1], got {self.opening!r}")
+        if not (0.0 < self.R_e < self.R):
+            raise SpecError(f"R_e must be in (0, R) = (0, {self.R}), got {self.R_e!r}")
+        if not (0.2 <= self.core_fraction <= 0.9):
+            raise SpecError(f"core_fraction must be in [0.2, 0.9], got {self.core_fraction!r}")
+        if not math.isfinite(self.V_theta_i) or self.V_theta_i < 0:
+            raise SpecError(f"V_theta_i must be >= 0, got {self.V_theta_i!r}")
+        if not (0.0 <= self.inlet_intensity <= 0.3):
+            raise SpecError(f"inlet_intensity must be in [0, 0.3], got {self.inlet_intensity!r}")
+        if not (1.0e2 <= self.Re <= 1.0e7):
+            raise SpecError(f"Re must be in [1e2, 1e7], got {self.Re!r}")
+        if self.model not in MODELS:
+            raise SpecError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
+        if self.resolution is None and self.mesh not in PRESETS:
+            raise SpecError(f"mesh must be one of {', '.join(PRESETS)}, got {self.mesh!r}")
+        if not (0.0 < self.max_co <= 5.0):
+            raise SpecError(f"max_co must be in (0, 5], got {self.max_co!r}")
+        if not (0.0 <= self.T_1 < self.T_2):
+            raise SpecError(f"T_1 must be in [0, T_2) = [0, {self.T_2}), got {self.T_1!r}")
+        if self.T_2 > 1000:
+            raise SpecError(f"T_2 must be <= 1000, got {self.T_2!r}")
+        if not (isinstance(self.np, int) and 1 <= self.np <= 4096):
+            raise SpecError(f"np (MPI ranks) must be an integer in [1, 4096], got {self.np!r}")
+        if self.h is not None and self.h > 10 * self.R:
+            raise SpecError(f"h must be in (0, 10 R] = (0, {10 * self.R}], got {self.h!r}")
+        # The planes of SPEC A.6 must lie inside the cylinder, clear of the head.
+        zmax = PLANES_Z_OVER_R[-1] * self.R
+        if self.L_c <= zmax + 0.5 * self.R:
+            raise SpecError(
+                f"L_c must be > {zmax + 0.5 * self.R:g} (the last plane z_6 = {zmax:g} plus "
+                f"0.5 R), got {self.L_c!r}"
+            )
+        # A design swirl number far outside what an engine cylinder sees means a typo in h or
+        # the inlet speeds (the source's is 0.22; scavenging designs lie well below 2).
+        if not (0.01 <= self.S_d <= 2.0):
+            raise SpecError(
+                f"design swirl number S_d = (V_theta_i/V_r_i)(2R/4h) = {self.S_d:.4g} must be in "
+                f"[0.01, 2]: check h (= {self.port_height:.4g}), V_theta_i and V_r_i"
+            )
+        if self.inlet_radius <= self.R * 1.05:
+            raise SpecError(
+                f"R_i must be > 1.05 R = {1.05 * self.R:g}; from continuity it is "
+                f"{self.inlet_radius:.4g} (lower V_r_i or h)"
+            )
+        if self.R_i is not None and self.R_i > 20 * self.R:
+            raise SpecError(f"R_i must be in (1.05 R, 20 R], got {self.R_i!r}")
+        if self.dt is not None:
+            period = self.write_interval_T * self.L_c / self.V_b
+            if self.dt > period:
+                raise SpecError(f"dt must be <= the write interval {period:g}, got {self.dt!r}")
+        # Resolution is validated by its own dataclass; build it here once to check the preset.
+        _ = self.cells
+
+    # ---- derived numbers (the one place they are computed) ------------------------------
+    @property
+    def nu(self) -> float:
+        return 2.0 * self.R * self.V_b / self.Re
+
+    @property
+    def port_height(self) -> float:
+        """h; from S_d = (V_theta_i / V_r_i)(2R / 4h) when not given."""
+        if self.h is not None:
+            return self.h
+        return (self.V_theta_i / self.V_r_i) * 2.0 * self.R / (4.0 * self.S_d_target)
+
+    @property
+    def S_d(self) -> float:
+        return (self.V_theta_i / self.V_r_i) * 2.0 * self.R / (4.0 * self.port_height)
+
+    @property
+    def inlet_radius(self) -> float:
+        """R_i; from continuity 2 pi R_i h V_r_i = pi R^2 V_b when not given."""
+        if self.R_i is not None:
+            return self.R_i
+        return self.R**2 * self.V_b / (2.0 * self.port_height * self.V_r_i)
+
+    @property
+    def z_piston(self) -> float:
+        return -self.port_height * self.opening
+
+    @property
+    def flow_rate(self) -> float:
+        """Volumetric flow rate through the inlet, 2 pi R_i h V_r_i (= pi R^2 V_b by default)."""
+        return 2.0 * math.pi * self.inlet_radius * self.port_height * self.V_r_i
+
+    @property
+    def bulk_velocity(self) -> float:
+        """The cylinder's actual bulk velocity, flow rate / (pi R^2)."""
+        return self.flow_rate / (math.pi * self.R**2)
+
+    @property
+    def rpm(self) -> float:
+        """Inlet rotation rate for cylindricalInletVelocity: V_theta_i at r = R_i."""
+        omega = self.V_theta_i / self.inlet_radius
+        return omega * 60.0 / (2.0 * math.pi)
+
+    @property
+    def t_scale(self) -> float:
+        """t per unit T: L_c / V_b."""
+        return self.L_c / self.V_b
+
+    @property
+    def start_average(self) -> float:
+        return self.T_1 * self.t_scale
+
+    @property
+    def end_time(self) -> float:
+        return self.T_2 * self.t_scale
+
+    @property
+    def write_interval(self) -> float:
+        return self.write_interval_T * self.t_scale
+
+    @property
+    def res(self) -> Resolution:
+        if self.resolution is not None:
+            return self.resolution
+        return Resolution.from_scale(PRESET_SCALE[self.mesh] / self.R, self)
+
+    @property
+    def mesh_name(self) -> str:
+        return "custom" if self.resolution is not None else self.mesh
+
+    @property
+    def cells(self) -> int:
+        from .geometry import cell_count
+
+        return cell_count(self)
+
+    @property
+    def delta_min(self) -> float:
+        """An estimate of the smallest cell size (graded), for the time-step estimate."""
+        from .geometry import smallest_spacing
+
+        return smallest_spacing(self)
+
+    @property
+    def dt_initial(self) -> float:
+        """Start (or fixed) time step: max_co at the exhaust speed over the smallest cell."""
+        if self.dt is not None:
+            return self.dt
+        u_max = self.bulk_velocity * (self.R / self.R_e) ** 2
+        return self.max_co * self.delta_min / u_max
+
+    @property
+    def steps_estimate(self) -> int:
+        return math.ceil(self.end_time / self.dt_initial)
+
+    def derived(self) -> dict[str, float | int]:
+        return {
+            "nu": self.nu,
+            "S_d": self.S_d,
+            "h": self.port_height,
+            "R_i": self.inlet_radius,
+            "L_c": self.L_c,
+            "V_b": self.bulk_velocity,
+            "z_piston": self.z_piston,
+            "flow_rate": self.flow_rate,
+            "rpm": self.rpm,
+            "dt_initial": self.dt_initial,
+            "start_average": self.start_average,
+            "end_time": self.end_time,
+            "cells": self.cells,
+            "steps_estimate": self.steps_estimate,
+            "delta_bl_over_R": 0.37 * self.Re ** (-0.2),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d.pop("extra")
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> CaseSpec:
+        d = dict(d)
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise SpecError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
+        if d.get("resolution") is not None:
+            d["resolution"] = Resolution(**d["resolution"])
+        return cls(**d)

@@ -1,0 +1,45 @@
+"""What a case provides to the solver: parameters, initial particles, measures and outputs."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import Physics
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The particles after a step, with the mesh velocity and density when they sit on nodes."""
+
+    t: float
+    x: Array  # (d, N)
+    u: Array  # (d, N)
+    m: Array  # (N,)
+    u_mesh: Array  # (d, *shape)
+    rho_mesh: Array  # (*shape)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A benchmark: one module in hrsph_ref/cases builds one of these."""
+
+    name: str
+    summary: str
+    params: type  # a dataclass: its fields are the case's command-line options
+    physics: Callable[[Any], Physics]
+    t_end: Callable[[Any], float]
+    initial: Callable[[Any, Physics], tuple[Array, Array, Array]]  # x, u, m
+    # Scalars recorded after every step, by column name.
+    record: Callable[[Any, Physics, Snapshot], dict[str, float]]
+    # Error measures and other results for summary.json, from the recorded columns.
+    measures: Callable[[Any, Physics, dict[str, Array]], dict[str, Any]]
+    # Case-specific CSV files and figures; returns the file names written.
+    write: Callable[[Any, Physics, dict[str, Array], Snapshot, Path], list[str]]

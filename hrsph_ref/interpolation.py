@@ -1,0 +1,269 @@
+"""Particle-to-mesh, mesh-to-particle and remeshing on a periodic uniform mesh (SPEC B.2-B.3).
+
+Conventions: positions ``x`` have shape (d, N) in physical units; mesh node ``(i, j, k)`` sits
+at ``(i h, j h, k h)``; the domain is periodic, so positions may lie outside [0, L) and node
+indices wrap. Particle quantities ``q`` have shape (nq, N) and mesh fields (nq, *shape).
+
+Two implementations of the same arithmetic: a NumPy reference (short and readable) and numba
+loops (the hot path, several times faster; see benchmarks/hrsph_speed_error.py). Tests check
+one against the other.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from .kernels import get_kernel, stencil
+
+Array = NDArray[np.float64]
+BACKENDS = ("numba", "numpy")
+_KERNEL_ID = {"m4": 0, "lambda2": 1}
+
+
+def check_backend(backend: str) -> str:
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r} is not known; allowed: {', '.join(BACKENDS)}")
+    return backend
+
+
+# ----------------------------------------------------------------------------- NumPy reference
+
+
+def _stencils(x: Array, h: float, shape: tuple[int, ...], kernel: str):
+    """Per axis: wrapped node indices (support, N) and weights (support, N)."""
+    out = []
+    for a, n in enumerate(shape):
+        base, w = stencil(x[a] / h, kernel)
+        idx = (base[None, :] + np.arange(w.shape[0])[:, None]) % n
+        out.append((idx, w))
+    return out
+
+
+def p2m_numpy(x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str = "m4") -> Array:
+    """Mesh fields sum_p q_p W(x_m - x_p): one bincount per stencil offset."""
+    q = np.atleast_2d(q)
+    st = _stencils(x, h, shape, kernel)
+    size = int(np.prod(shape))
+    out = np.zeros((q.shape[0], size))
+    support = st[0][0].shape[0]
+    for offs in itertools.product(range(support), repeat=len(shape)):
+        flat = np.ravel_multi_index(tuple(st[a][0][o] for a, o in enumerate(offs)), shape)
+        w = np.prod([st[a][1][o] for a, o in enumerate(offs)], axis=0)
+        for k in range(q.shape[0]):
+            out[k] += np.bincount(flat, weights=w * q[k], minlength=size)
+    return out.reshape((q.shape[0], *shape))
+
+
+def m2p_numpy(x: Array, f: Array, h: float, kernel: str = "m4") -> Array:
+    """Particle values sum_m f(x_m) W(x_m - x_p), for fields f of shape (nf, *shape)."""
+    shape = f.shape[1:]
+    st = _stencils(x, h, shape, kernel)
+    flat_f = f.reshape(f.shape[0], -1)
+    out = np.zeros((f.shape[0], x.shape[1]))
+    support = st[0][0].shape[0]
+    for offs in itertools.product(range(support), repeat=len(shape)):
+        flat = np.ravel_multi_index(tuple(st[a][0][o] for a, o in enumerate(offs)), shape)
+        w = np.prod([st[a][1][o] for a, o in enumerate(offs)], axis=0)
+        out += w * flat_f[:, flat]
+    return out
+
+
+# ----------------------------------------------------------------------------- numba hot path
+
+
+@numba.njit(cache=True, inline="always")
+def _weights(xi: float, kid: int, w: np.ndarray) -> int:
+    """Fill w with the stencil weights of position xi (units of h); return the first node."""
+    if kid == 0:
+        fl = np.floor(xi)
+        f = xi - fl
+        g = 1.0 - f
+        w[0] = -0.5 * f * g * g
+        w[1] = 1.0 - 2.5 * f * f + 1.5 * f * f * f
+        w[2] = 1.0 - 2.5 * g * g + 1.5 * g * g * g
+        w[3] = -0.5 * f * f * g
+        return int(fl) - 1
+    near = np.floor(xi + 0.5)
+    e = xi - near
+    w[0] = 0.5 * e * (e - 1.0)
+    w[1] = 1.0 - e * e
+    w[2] = 0.5 * e * (e + 1.0)
+    return int(near) - 1
+
+
+@numba.njit(cache=True)
+def _p2m_2d(x, q, out, inv_h, kid, sup):
+    nq = q.shape[0]
+    nx, ny = out.shape[1], out.shape[2]
+    wx = np.empty(4)
+    wy = np.empty(4)
+    ix = np.empty(4, dtype=np.int64)
+    iy = np.empty(4, dtype=np.int64)
+    for p in range(x.shape[1]):
+        bx = _weights(x[0, p] * inv_h, kid, wx)
+        by = _weights(x[1, p] * inv_h, kid, wy)
+        for a in range(sup):
+            ix[a] = (bx + a) % nx
+            iy[a] = (by + a) % ny
+        for k in range(nq):
+            qk = q[k, p]
+            for a in range(sup):
+                wa = wx[a] * qk
+                i = ix[a]
+                for b in range(sup):
+                    out[k, i, iy[b]] += wa * wy[b]
+
+
+@numba.njit(cache=True)
+def _p2m_3d(x, q, out, inv_h, kid, sup):
+    nq = q.shape[0]
+    nx, ny, nz = out.shape[1], out.shape[2], out.shape[3]
+    wx = np.empty(4)
+    wy = np.empty(4)
+    wz = np.empty(4)
+    ix = np.empty(4, dtype=np.int64)
+    iy = np.empty(4, dtype=np.int64)
+    iz = np.empty(4, dtype=np.int64)
+    for p in range(x.shape[1]):
+        bx = _weights(x[0, p] * inv_h, kid, wx)
+        by = _weights(x[1, p] * inv_h, kid, wy)
+        bz = _weights(x[2, p] * inv_h, kid, wz)
+        for a in range(sup):
+            ix[a] = (bx + a) % nx
+            iy[a] = (by + a) % ny
+            iz[a] = (bz + a) % nz
+        for k in range(nq):
+            qk = q[k, p]
+            for a in range(sup):
+                wa = wx[a] * qk
+                i = ix[a]
+                for b in range(sup):
+                    wab = wa * wy[b]
+                    j = iy[b]
+                    for c in range(sup):
+                        out[k, i, j, iz[c]] += wab * wz[c]
+
+
+@numba.njit(cache=True)
+def _m2p_2d(x, f, out, inv_h, kid, sup):
+    nf = f.shape[0]
+    nx, ny = f.shape[1], f.shape[2]
+    wx = np.empty(4)
+    wy = np.empty(4)
+    ix = np.empty(4, dtype=np.int64)
+    iy = np.empty(4, dtype=np.int64)
+    for p in range(x.shape[1]):
+        bx = _weights(x[0, p] * inv_h, kid, wx)
+        by = _weights(x[1, p] * inv_h, kid, wy)
+        for a in range(sup):
+            ix[a] = (bx + a) % nx
+            iy[a] = (by + a) % ny
+        for k in range(nf):
+            acc = 0.0
+            for a in range(sup):
+                i = ix[a]
+                row = 0.0
+                for b in range(sup):
+                    row += wy[b] * f[k, i, iy[b]]
+                acc += wx[a] * row
+            out[k, p] = acc
+
+
+@numba.njit(cache=True)
+def _m2p_3d(x, f, out, inv_h, kid, sup):
+    nf = f.shape[0]
+    nx, ny, nz = f.shape[1], f.shape[2], f.shape[3]
+    wx = np.empty(4)
+    wy = np.empty(4)
+    wz = np.empty(4)
+    ix = np.empty(4, dtype=np.int64)
+    iy = np.empty(4, dtype=np.int64)
+    iz = np.empty(4, dtype=np.int64)
+    for p in range(x.shape[1]):
+        bx = _weights(x[0, p] * inv_h, kid, wx)
+        by = _weights(x[1, p] * inv_h, kid, wy)
+        bz = _weights(x[2, p] * inv_h, kid, wz)
+        for a in range(sup):
+            ix[a] = (bx + a) % nx
+            iy[a] = (by + a) % ny
+            iz[a] = (bz + a) % nz
+        for k in range(nf):
+            acc = 0.0
+            for a in range(sup):
+                i = ix[a]
+                for b in range(sup):
+                    j = iy[b]
+                    row = 0.0
+                    for c in range(sup):
+                        row += wz[c] * f[k, i, j, iz[c]]
+                    acc += wx[a] * wy[b] * row
+            out[k, p] = acc
+
+
+def p2m_numba(x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str = "m4") -> Array:
+    q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    out = np.zeros((q.shape[0], *shape))
+    sup = get_kernel(kernel).support
+    fn = {2: _p2m_2d, 3: _p2m_3d}.get(len(shape))
+    if fn is None:
+        return p2m_numpy(x, q, shape, h, kernel)  # 1-D and 4-D are for tests only
+    fn(x, q, out, 1.0 / h, _KERNEL_ID[kernel], sup)
+    return out
+
+
+def m2p_numba(x: Array, f: Array, h: float, kernel: str = "m4") -> Array:
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    f = np.ascontiguousarray(f, dtype=np.float64)
+    out = np.empty((f.shape[0], x.shape[1]))
+    sup = get_kernel(kernel).support
+    fn = {2: _m2p_2d, 3: _m2p_3d}.get(f.ndim - 1)
+    if fn is None:
+        return m2p_numpy(x, f, h, kernel)
+    fn(x, f, out, 1.0 / h, _KERNEL_ID[kernel], sup)
+    return out
+
+
+# ----------------------------------------------------------------------------- dispatch
+
+
+def p2m(
+    x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str = "m4", backend: str = "numba"
+) -> Array:
+    """Particle to mesh: field(x_m) = sum_p q_p W(x_m - x_p), shape (nq, *shape)."""
+    if check_backend(backend) == "numba":
+        return p2m_numba(x, q, shape, h, kernel)
+    return p2m_numpy(x, q, shape, h, kernel)
+
+
+def m2p(x: Array, f: Array, h: float, kernel: str = "m4", backend: str = "numba") -> Array:
+    """Mesh to particle: q_p = sum_m f(x_m) W(x_m - x_p), shape (nf, N)."""
+    if check_backend(backend) == "numba":
+        return m2p_numba(x, f, h, kernel)
+    return m2p_numpy(x, f, h, kernel)
+
+
+def node_positions(shape: tuple[int, ...], h: float) -> Array:
+    """Positions (d, N) of the mesh nodes, in C order of the mesh arrays."""
+    grids = np.meshgrid(*[np.arange(n) * h for n in shape], indexing="ij")
+    return np.stack([g.ravel() for g in grids])
+
+
+def remesh(
+    x: Array, m: Array, u: Array, shape: tuple[int, ...], h: float, backend: str = "numba"
+) -> tuple[Array, Array, Array]:
+    """New particles at every mesh node from the M'4 mass and impulse of the old ones.
+
+    Mass and momentum are conserved exactly (M'4's zeroth and first moments). Every node gets
+    a particle: in the weakly compressible flows here the mesh mass is positive everywhere.
+    Returns (x, m, u) of the new particles.
+    """
+    q = np.concatenate([m[None, :], m[None, :] * u])
+    mesh = p2m(x, q, shape, h, "m4", backend).reshape(q.shape[0], -1)
+    m_new = mesh[0]
+    u_new = mesh[1:] / m_new
+    return node_positions(shape, h), m_new, u_new

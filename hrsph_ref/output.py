@@ -1,0 +1,84 @@
+"""Files of a run directory: CSV time series, summary.json and checkpoints.
+
+Writes are atomic (temporary file, then rename), so an interrupted run never leaves a
+half-written checkpoint in place of the last good one.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CHECKPOINT = "checkpoint.npz"
+SUMMARY = "summary.json"
+
+
+def _atomic(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def write_csv(path: Path, columns: Mapping[str, Sequence], names: Sequence[str] | None = None):
+    """Columns of equal length to a CSV file with a header line."""
+    names = list(names or columns)
+    rows = zip(*(columns[k] for k in names), strict=True)
+
+    def fmt(v) -> str:
+        if isinstance(v, str | np.str_):
+            return str(v)
+        if isinstance(v, int | np.integer):
+            return str(int(v))
+        return f"{float(v):.10g}"
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w") as f:
+            f.write(",".join(names) + "\n")
+            for row in rows:
+                f.write(",".join(fmt(v) for v in row) + "\n")
+
+    _atomic(Path(path), write)
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    return obj
+
+
+def write_json(path: Path, data: Mapping[str, Any]) -> None:
+    def write(tmp: Path) -> None:
+        with open(tmp, "w") as f:
+            json.dump(_jsonable(dict(data)), f, indent=2)
+            f.write("\n")
+
+    _atomic(Path(path), write)
+
+
+def save_checkpoint(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]):
+    """Particle arrays, recorded time series and a JSON header in one .npz file."""
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            np.savez(f, __meta__=np.array(json.dumps(_jsonable(dict(meta)))), **arrays)
+
+    _atomic(Path(path), write)
+
+
+def load_checkpoint(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files if k != "__meta__"}
+        meta = json.loads(str(data["__meta__"]))
+    return arrays, meta

@@ -1,0 +1,349 @@
+"""The hrSPH step (SPEC B.3) and the step loop: time-step choice, stability checks,
+checkpoints, progress, and the run directory's files.
+
+One stage: particle to mesh (mass, impulse), mesh velocity, density and pressure, the mesh
+acceleration, mesh to particle, and the integrator's update of positions and velocities.
+After the step the particles are remeshed with M'4 (every step by default).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from . import diagnostics, output
+from . import operators as op
+from . import timestep as ts
+from .cases.base import Case, Snapshot
+from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
+from .integrators import get_integrator
+from .interpolation import m2p, p2m, remesh
+from .params import Physics, SolverParams
+
+Array = NDArray[np.float64]
+# Parameters a resumed run may change; everything else must match the checkpoint.
+RESUMABLE_CHANGES = frozenset({"t_end", "checkpoint_every", "backend"})
+
+
+class Instability(RuntimeError):
+    """The run cannot go on; ``reason`` says why, in words for the user."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+@dataclass
+class State:
+    t: float
+    step: int
+    x: Array  # (d, N) positions
+    u: Array  # (d, N) velocities
+    m: Array  # (N,) masses
+    strain: float = 0.0  # sum of dt |grad u| since the last remesh
+    since_remesh: int = 0  # steps since the last remesh; 0: the particles sit on the nodes
+
+
+# ----------------------------------------------------------------------------- one step
+
+
+def mesh_fields(state: State, phys: Physics, sp: SolverParams) -> tuple[Array, Array]:
+    """Mesh mass (shape) and velocity (d, *shape) of the particles."""
+    if state.since_remesh == 0:
+        # On the nodes M'4 is the identity (W(0) = 1, W(1) = W(2) = 0): no interpolation.
+        return state.m.reshape(phys.shape), state.u.reshape((phys.dim, *phys.shape))
+    q = np.concatenate([state.m[None], state.m[None] * state.u])
+    mesh = p2m(state.x, q, phys.shape, phys.h, sp.kernel, sp.backend)
+    return mesh[0], mesh[1:] / mesh[0]
+
+
+def stage_rhs(phys: Physics, sp: SolverParams, m: Array, info: dict[str, float]):
+    """The right-hand side d(x, u)/dt of the integrator for particles of masses m."""
+    h, dim, shape = phys.h, phys.dim, phys.shape
+    cell = h**dim
+
+    def rhs(t: float, y: list[Array]) -> list[Array]:
+        x, u = y
+        q = np.concatenate([m[None], m[None] * u])
+        mesh = p2m(x, q, shape, h, sp.kernel, sp.backend)
+        mass = mesh[0]
+        mmin = float(mass.min())
+        if not mmin > 0.0:  # also catches NaN
+            raise Instability(f"density went negative or NaN on the mesh (min mass {mmin:.3g})")
+        rho = mass / cell
+        a, nu_t_max = acceleration(
+            rho, mesh[1:] / mass, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
+            sp.model, sp.cs,
+        )
+        info["nu_t_max"] = max(info.get("nu_t_max", 0.0), nu_t_max)
+        return [u, m2p(x, a, h, sp.kernel, sp.backend)]
+
+    return rhs
+
+
+def step_limits(
+    state: State, phys: Physics, sp: SolverParams
+) -> tuple[dict[str, float], dict[str, float], float]:
+    """Safety and stability limits of the next step, and ||grad u||_inf."""
+    _, um = mesh_fields(state, phys, sp)
+    grad = op.velocity_gradient(um, phys.h)
+    gnorm = ts.velocity_gradient_norm(grad)
+    nu = phys.nu
+    if sp.model == "smagorinsky":
+        nu += float(smagorinsky_viscosity(strain_rate(grad), sp.cs, phys.h).max())
+    safe = ts.limits(gnorm, phys.h, phys.c, nu, sp.cfl, sp.acoustic_cfl, sp.viscous_cfl)
+    stable = ts.stable_limits(gnorm, phys.h, phys.c, nu, phys.dim)
+    return safe, stable, gnorm
+
+
+def choose_dt(
+    state: State, phys: Physics, sp: SolverParams, t_end: float
+) -> tuple[float, str, float]:
+    """(dt, binding limit, ||grad u||). A forced dt above a stable limit stops the run."""
+    safe, stable, gnorm = step_limits(state, phys, sp)
+    if not math.isfinite(gnorm):
+        raise Instability("NaN or infinite velocity gradient")
+    if sp.dt is not None:
+        worst = min(stable, key=lambda k: stable[k] / sp.dt)
+        if sp.dt > stable[worst]:
+            raise Instability(
+                f"CFL limit exceeded: forced dt = {sp.dt:.4g} > {worst} stability limit "
+                f"{stable[worst]:.4g}"
+            )
+        dt, name = sp.dt, "forced"
+    else:
+        dt, name = ts.binding(safe)
+    return min(dt, t_end - state.t), name, gnorm
+
+
+def advance(state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: float) -> State:
+    """One time step of the integrator, then remeshing if it is due."""
+    info: dict[str, float] = {}
+    rhs = stage_rhs(phys, sp, state.m, info)
+    with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
+        x, u = get_integrator(sp.integrator)([state.x, state.u], state.t, dt, rhs)
+    if not (np.isfinite(x).all() and np.isfinite(u).all()):
+        raise Instability("NaN or infinite particle position or velocity")
+    strain = state.strain + dt * gnorm
+    since = state.since_remesh + 1
+    due = since >= sp.remesh_every or (
+        sp.remesh_distortion is not None and strain >= sp.remesh_distortion
+    )
+    m = state.m
+    if due:
+        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend)
+        if not m.min() > 0.0:
+            raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
+        strain, since = 0.0, 0
+    return State(state.t + dt, state.step + 1, x, u, m, strain, since)
+
+
+def snapshot(state: State, phys: Physics, sp: SolverParams) -> Snapshot:
+    mass, um = mesh_fields(state, phys, sp)
+    return Snapshot(state.t, state.x, state.u, state.m, um, mass / phys.h**phys.dim)
+
+
+# ----------------------------------------------------------------------------- the run
+
+
+@dataclass
+class Run:
+    """Everything the loop carries besides the particles."""
+
+    history: dict[str, list] = field(default_factory=dict)
+    binding: Counter = field(default_factory=Counter)
+    wall_before: float = 0.0  # wall seconds of earlier (resumed) invocations
+    steps_before: int = 0
+    last_checkpoint_t: float | None = None
+
+    def record(self, row: dict[str, Any]) -> None:
+        n = len(next(iter(self.history.values()), []))
+        for k, v in row.items():
+            self.history.setdefault(k, [math.nan] * n).append(v)
+
+    def columns(self) -> dict[str, Array]:
+        return {k: np.asarray(v) for k, v in self.history.items()}
+
+
+def _row(case: Case, cp: Any, phys: Physics, sp: SolverParams, state: State, dt: float,
+         binding: str) -> dict[str, Any]:
+    snap = snapshot(state, phys, sp)
+    row: dict[str, Any] = {
+        "t": state.t,
+        "step": state.step,
+        "dt": dt,
+        "binding": binding,
+        "mass": float(state.m.sum()),
+        "kinetic_energy": diagnostics.kinetic_energy(state.m, state.u),
+    }
+    for a, mom in enumerate(diagnostics.momentum(state.m, state.u)):
+        row[f"momentum_{'xyz'[a]}"] = mom
+    row.update(case.record(cp, phys, snap))
+    return row
+
+
+def _params_dict(cp: Any, sp: SolverParams) -> dict[str, dict[str, Any]]:
+    return {"case": dataclasses.asdict(cp), "solver": dataclasses.asdict(sp)}
+
+
+def _checkpoint(out: Path, case: Case, cp: Any, sp: SolverParams, state: State, run: Run,
+                wall: float) -> None:
+    arrays = {"x": state.x, "u": state.u, "m": state.m}
+    for k, v in run.history.items():
+        arrays[f"history/{k}"] = np.asarray(v)
+    meta = {
+        "case": case.name,
+        "parameters": _params_dict(cp, sp),
+        "t": state.t,
+        "step": state.step,
+        "strain": state.strain,
+        "since_remesh": state.since_remesh,
+        "wall_seconds": wall,
+        "binding": dict(run.binding),
+    }
+    output.save_checkpoint(out / output.CHECKPOINT, arrays, meta)
+    run.last_checkpoint_t = state.t
+
+
+def _resume(out: Path, case: Case, cp: Any, sp: SolverParams) -> tuple[State, Run]:
+    path = out / output.CHECKPOINT
+    if not path.exists():
+        raise ValueError(f"resume: there is no checkpoint {path}")
+    arrays, meta = output.load_checkpoint(path)
+    if meta["case"] != case.name:
+        raise ValueError(f"resume: the checkpoint is of case {meta['case']!r}, not {case.name!r}")
+    now = _params_dict(cp, sp)
+    for group, values in meta["parameters"].items():
+        for k, v in values.items():
+            if k not in RESUMABLE_CHANGES and now[group].get(k) != v:
+                raise ValueError(
+                    f"resume: parameter {k} = {now[group].get(k)!r} differs from the "
+                    f"checkpoint's {v!r}; only {', '.join(sorted(RESUMABLE_CHANGES))} may change"
+                )
+    state = State(meta["t"], meta["step"], arrays["x"], arrays["u"], arrays["m"],
+                  meta["strain"], meta["since_remesh"])
+    history = {k.split("/", 1)[1]: list(v.tolist()) for k, v in arrays.items()
+               if k.startswith("history/")}
+    run = Run(history, Counter(meta["binding"]), meta["wall_seconds"], meta["step"], meta["t"])
+    return state, run
+
+
+def check_forced_dt(phys: Physics, sp: SolverParams, state: State) -> None:
+    """Refuse, before any step, a forced dt above the stability limit of the initial state."""
+    if sp.dt is None:
+        return
+    _, stable, _ = step_limits(state, phys, sp)
+    dt_max, name = ts.binding(stable)
+    if sp.dt > dt_max:
+        raise ValueError(
+            f"dt = {sp.dt:.6g} is above the stable limit: allowed (0, {dt_max:.6g}] "
+            f"(binding: {name} limit)"
+        )
+
+
+def run(
+    case: Case,
+    cp: Any,
+    sp: SolverParams,
+    out: Path | str,
+    resume: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run a case into directory ``out``; returns the summary (also in out/summary.json).
+
+    Bad parameters raise ValueError before anything is written. An unstable run stops with
+    ``status = "unstable"`` and its reason in the summary; the last good checkpoint stays.
+    """
+    phys = case.physics(cp)
+    sp.check_dimension(phys.dim)
+    t_end = case.t_end(cp)
+    out = Path(out)
+    if resume:
+        state, rn = _resume(out, case, cp, sp)
+    else:
+        x, u, m = case.initial(cp, phys)
+        state, rn = State(0.0, 0, x, u, m), Run()
+    check_forced_dt(phys, sp, state)
+    out.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        rn.record(_row(case, cp, phys, sp, state, math.nan, ""))
+        _checkpoint(out, case, cp, sp, state, rn, 0.0)
+
+    status, reason = "completed", ""
+    start = time.perf_counter()
+    last_ckpt = start
+    bar = tqdm(total=t_end, initial=state.t, disable=not progress, unit="t", mininterval=0.5,
+               bar_format="{desc}{percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} "
+               "[{elapsed}<{remaining}{postfix}]", desc=case.name + " ")
+    step0 = state.step
+    try:
+        while state.t < t_end * (1.0 - 1e-12):
+            dt, name, gnorm = choose_dt(state, phys, sp, t_end)
+            if dt < 1e-9 * t_end and state.t + dt < t_end * (1.0 - 1e-12):
+                raise Instability(f"time step collapsed to {dt:.3g} (binding: {name} limit)")
+            state = advance(state, phys, sp, dt, gnorm)
+            rn.binding[name] += 1
+            rn.record(_row(case, cp, phys, sp, state, dt, name))
+            bar.update(dt)
+            if (state.step - step0) % 20 == 0:
+                el = time.perf_counter() - start
+                bar.set_postfix_str(f"{(state.step - step0) / el:.0f} steps/s, dt={dt:.3g}",
+                                    refresh=False)
+            if time.perf_counter() - last_ckpt > sp.checkpoint_every:
+                _checkpoint(out, case, cp, sp, state, rn,
+                            rn.wall_before + time.perf_counter() - start)
+                last_ckpt = time.perf_counter()
+    except Instability as err:
+        status, reason = "unstable", err.reason
+    except KeyboardInterrupt:
+        status, reason = "interrupted", "interrupted by the user"
+    finally:
+        bar.close()
+    wall = time.perf_counter() - start
+    if status != "unstable":  # keep the last good checkpoint of an unstable run
+        _checkpoint(out, case, cp, sp, state, rn, rn.wall_before + wall)
+
+    cols = rn.columns()
+    steps_now = state.step - step0
+    summary: dict[str, Any] = {
+        "case": case.name,
+        "status": status,
+        "reason": reason,
+        "parameters": _params_dict(cp, sp),
+        "dim": phys.dim,
+        "particles": phys.particles,
+        "mesh": list(phys.shape),
+        "h": phys.h,
+        "speed_of_sound": phys.c,
+        "nu": phys.nu,
+        "t_end": t_end,
+        "t": state.t,
+        "steps": state.step,
+        "wall_seconds": rn.wall_before + wall,
+        "wall_seconds_this_invocation": wall,
+        "particle_steps_per_second": phys.particles * steps_now / wall if steps_now else None,
+        "binding_limit": rn.binding.most_common(1)[0][0] if rn.binding else None,
+        "binding_counts": dict(rn.binding),
+        "dt_min": float(np.nanmin(cols["dt"])) if state.step else None,
+        "dt_max": float(np.nanmax(cols["dt"])) if state.step else None,
+        "mass_relative_change": float(abs(cols["mass"][-1] / cols["mass"][0] - 1.0)),
+        "last_checkpoint_t": rn.last_checkpoint_t,
+    }
+    summary.update(case.measures(cp, phys, cols))
+    common = ["t", "step", "dt", "binding", "mass", "kinetic_energy"]
+    output.write_csv(out / "timeseries.csv", cols,
+                     common + [k for k in cols if k not in common])
+    summary["files"] = ["summary.json", "timeseries.csv", output.CHECKPOINT] + case.write(
+        cp, phys, cols, snapshot(state, phys, sp), out
+    )
+    output.write_json(out / output.SUMMARY, summary)
+    return summary
