@@ -1,4 +1,4 @@
-"""Fill the templates in templates/ from a CaseSpec, write a case directory, check it with PyFoam."""
+"""Fill templates/ from a CaseSpec, write a case directory, check it with PyFoam."""
 
 from __future__ import annotations
 
@@ -45,7 +45,8 @@ def render(text: str, values: dict[str, object]) -> str:
         out = out.replace("@{" + key + "}", str(val))
     if "@{" in out:
         start = out.index("@{")
-        raise KeyError(f"template placeholder left unfilled: {out[start:out.index('}', start) + 1]}")
+        name = out[start:out.index("}", start) + 1]
+        raise KeyError(f"template placeholder left unfilled: {name}")
     return out
 
 
@@ -224,7 +225,8 @@ def check_with_pyfoam(path: Path) -> None:
         parsed = ParsedParameterFile(str(path), noHeader=False)
         _ = parsed.content
     except Exception as exc:  # PyFoam raises its own parse errors
-        raise ValueError(f"generated dictionary {path} is not valid OpenFOAM syntax: {exc}") from exc
+        raise ValueError(f"generated dictionary {path} is not valid OpenFOAM syntax: {exc}") \
+            from exc
 
 
 def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool = True) -> Path:

@@ -151,9 +151,9 @@ def run_solver(
 
         # Off a terminal (CI logs) a line every few seconds is enough.
         every = 0.1 if sys.stderr.isatty() else 5.0
-        bar = tqdm(total=round(end_t - start_t, 10), unit="t", desc="pisoFoam", dynamic_ncols=True,
-                   mininterval=every,
-                   bar_format="{l_bar}{bar}| t {n:.4g}/{total:.4g} [{elapsed}<{remaining}]{postfix}")
+        fmt = "{l_bar}{bar}| t {n:.4g}/{total:.4g} [{elapsed}<{remaining}]{postfix}"
+        bar = tqdm(total=round(end_t - start_t, 10), unit="t", desc="pisoFoam",
+                   dynamic_ncols=True, mininterval=every, bar_format=fmt)
     st = LogState()
     t0 = time.monotonic()
     with log.open("w") as fh:
