@@ -66,15 +66,28 @@ def mesh_fields(state: State, phys: Physics, sp: SolverParams) -> tuple[Array, A
     return mesh[0], mesh[1:] / mesh[0]
 
 
-def stage_rhs(phys: Physics, sp: SolverParams, m: Array, info: dict[str, float]):
-    """The right-hand side d(x, u)/dt of the integrator for particles of masses m."""
+def stage_rhs(
+    phys: Physics, sp: SolverParams, m: Array, info: dict[str, float], on_nodes: bool = False
+):
+    """The right-hand side d(x, u)/dt of the integrator for particles of masses m.
+
+    ``on_nodes``: the first call is at the start of the step and the particles sit on the
+    nodes, where both interpolations are the identity (every RK3 scheme here evaluates its
+    first stage at the initial state); skipping them saves a quarter of the work.
+    """
     h, dim, shape = phys.h, phys.dim, phys.shape
     cell = h**dim
+    calls = [0]
 
     def rhs(t: float, y: list[Array]) -> list[Array]:
         x, u = y
+        identity = on_nodes and calls[0] == 0
+        calls[0] += 1
         q = np.concatenate([m[None], m[None] * u])
-        mesh = p2m(x, q, shape, h, sp.kernel, sp.backend)
+        if identity:
+            mesh = q.reshape((dim + 1, *shape))
+        else:
+            mesh = p2m(x, q, shape, h, sp.kernel, sp.backend)
         mass = mesh[0]
         mmin = float(mass.min())
         if not mmin > 0.0:  # also catches NaN
@@ -85,6 +98,8 @@ def stage_rhs(phys: Physics, sp: SolverParams, m: Array, info: dict[str, float])
             sp.model, sp.cs,
         )
         info["nu_t_max"] = max(info.get("nu_t_max", 0.0), nu_t_max)
+        if identity:
+            return [u, a.reshape(dim, -1)]
         return [u, m2p(x, a, h, sp.kernel, sp.backend)]
 
     return rhs
@@ -128,7 +143,7 @@ def choose_dt(
 def advance(state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: float) -> State:
     """One time step of the integrator, then remeshing if it is due."""
     info: dict[str, float] = {}
-    rhs = stage_rhs(phys, sp, state.m, info)
+    rhs = stage_rhs(phys, sp, state.m, info, on_nodes=state.since_remesh == 0)
     with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
         x, u = get_integrator(sp.integrator)([state.x, state.u], state.t, dt, rhs)
     if not (np.isfinite(x).all() and np.isfinite(u).all()):

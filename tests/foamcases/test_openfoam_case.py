@@ -1,0 +1,165 @@
+"""The generated cases, meshed and run by the real OpenFOAM v1912 on the tiny preset."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+from foamcases.dictionaries import write_case
+from foamcases.runner import RunError, run_case
+from foamcases.spec import PLANES_Z_OVER_R, CaseSpec
+
+pytestmark = pytest.mark.openfoam
+
+# Short runs: 72 steps at the start time step, fields written at t = 0.3 and 0.6,
+# averaging from t = 0.2 so the mean fields exist at both writes.
+SHORT = {"mesh": "tiny", "T_1": 0.02, "T_2": 0.06, "write_interval_T": 0.03}
+CASES = {
+    "open100_OEM": {"opening": 1.0, "model": "OEM"},
+    "open100_LDOEM_np2": {"opening": 1.0, "model": "LDOEM", "np": 2},
+    "open50_OEM": {"opening": 0.5, "model": "OEM"},
+    "open50_LDOEM": {"opening": 0.5, "model": "LDOEM"},
+}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> dict[str, tuple[CaseSpec, Path, dict]]:
+    root = tmp_path_factory.mktemp("cases")
+    out = {}
+    for name, kw in CASES.items():
+        spec = CaseSpec(**SHORT, **kw)
+        case = write_case(spec, root / name)
+        info = run_case(case, progress=False, log_fn=lambda s: None)
+        out[name] = (spec, case, info)
+    return out
+
+
+def _flux(case: Path, patch: str) -> np.ndarray:
+    data = np.loadtxt(case / f"postProcessing/{patch}Flux/0/surfaceFieldValue.dat")
+    return data[:, 1]
+
+
+def _reader(case: Path) -> pv.POpenFOAMReader:
+    return pv.POpenFOAMReader(str(case / "case.foam"))
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_mesh_ok_and_cell_count_as_stated(runs, name):
+    spec, case, info = runs[name]
+    log = (case / "log.checkMesh").read_text()
+    assert "Mesh OK." in log
+    cells = int(re.search(r"cells:\s+(\d+)", log).group(1))
+    assert cells == spec.cells
+    assert _reader(case).read()["internalMesh"].n_cells == spec.cells
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_inlet_flux_is_pi_R2_Vb_and_equals_outlet_flux(runs, name):
+    spec, case, _ = runs[name]
+    q_in, q_out = -_flux(case, "inlet"), _flux(case, "outlet")
+    target = math.pi * spec.R**2 * spec.V_b
+    # The faceted inlet circle loses a little area; 0.5 % is the issue's bound.
+    assert abs(q_in[-1] - target) / target < 0.005
+    assert abs(q_out[-1] - q_in[-1]) / q_in[-1] < 0.005
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_piston_step_only_when_ports_half_open(runs, name):
+    spec, case, _ = runs[name]
+    pts = _reader(case).read()["internalMesh"].points
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    z_low_inside = pts[r < spec.R * (1 - 1e-6), 2].min()
+    h = spec.port_height
+    assert z_low_inside == pytest.approx(-h * spec.opening, abs=1e-9)
+    assert pts[:, 2].min() == pytest.approx(-h, abs=1e-9)  # the inlet annulus is unchanged
+    if spec.opening < 1:
+        assert z_low_inside > pts[:, 2].min() + 0.4 * h
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_at_least_50_steps_and_every_field_finite(runs, name):
+    spec, case, info = runs[name]
+    steps = len(re.findall(r"^Time = ", (case / "log.pisoFoam").read_text(), re.M))
+    assert steps >= 50 and info["steps"] == steps
+    assert info["status"] == "finished"
+    reader = _reader(case)
+    assert reader.time_values[-1] == pytest.approx(spec.end_time, rel=1e-5)
+    reader.set_active_time_value(reader.time_values[-1])
+    mesh = reader.read()["internalMesh"]
+    for fname in ("U", "p", "k", "nut", "UMean"):
+        arr = np.asarray(mesh.cell_data[fname])
+        assert np.isfinite(arr).all(), fname
+    umag = np.linalg.norm(mesh.cell_data["U"], axis=1)
+    assert 0.3 < umag.mean() < 5.0  # the flow is established, not still at rest
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_planes_lines_and_probe_written(runs, name):
+    spec, case, _ = runs[name]
+    last = sorted((case / "postProcessing/planes").iterdir(), key=lambda p: float(p.name))[-1]
+    for k, zr in enumerate(PLANES_Z_OVER_R):
+        plane = pv.read(last / f"z{k}.vtp").compute_cell_sizes()
+        area = plane.cell_data["Area"]
+        assert plane.bounds[4] == pytest.approx(zr * spec.R, abs=1e-4)
+        # The cross-section of the (faceted) cylinder: pi R^2 to 1.5 %.
+        assert abs(area.sum() - math.pi * spec.R**2) / math.pi < 0.015
+        # Continuity: the axial volume flux through each plane is the inlet flux. z_0 lies
+        # on the port edge, where the cut's cell values are those of the turning jet, not the
+        # face fluxes, so it is left out.
+        if k > 0:
+            q = float(np.sum(plane.cell_data["U"][:, 2] * area))
+            assert q == pytest.approx(-_flux(case, "inlet")[-1], rel=0.005), (k, q)
+    assert (last / "meridional.vtp").exists()
+    for k in (1, 3, 5):
+        data = np.loadtxt(case / f"postProcessing/lines/{last.name}/z{k}_U_UMean.xy")
+        assert data.shape[0] >= 190 and data.shape[1] == 7
+        assert data[:, 0].min() < -0.95 * spec.R and data[:, 0].max() > 0.95 * spec.R
+    probe = np.loadtxt(case / "postProcessing/probes/0/U",
+                       converters={i: lambda s: float(s.strip("()")) for i in (1, 2, 3)})
+    assert probe.shape[0] >= 50 and np.isfinite(probe).all()
+
+
+def test_parallel_run_reconstructs_its_times(runs):
+    spec, case, info = runs["open100_LDOEM_np2"]
+    assert info["ranks"] == 2 and (case / "processor1").is_dir()
+    assert (case / "log.reconstructPar").exists()
+    written = sorted(float(p.name) for p in case.iterdir() if re.fullmatch(r"[0-9.e-]+", p.name))
+    assert written[-1] == pytest.approx(spec.end_time, rel=1e-5)
+
+
+def test_rerun_refused_then_resume_continues_from_latest_time(tmp_path):
+    spec = CaseSpec(**SHORT, opening=1.0, model="OEM")
+    case = write_case(spec, tmp_path / "c")
+    cd = case / "system/controlDict"
+    full = cd.read_text()
+    # Stop the first run half way (as an interrupted run would), then resume to the end.
+    cd.write_text(re.sub(r"^endTime\s+\S+;", "endTime 0.3;", full, flags=re.M))
+    first = run_case(case, progress=False, log_fn=lambda s: None)
+    assert first["status"] == "stopped" and first["end_time"] == pytest.approx(0.3, rel=1e-5)
+    cd.write_text(full)
+    with pytest.raises(RunError, match="--resume"):
+        run_case(case, progress=False, log_fn=lambda s: None)
+    second = run_case(case, resume=True, progress=False, log_fn=lambda s: None)
+    assert second["status"] == "finished"
+    first_time = float(re.search(r"^Time = (\S+)", (case / "log.pisoFoam").read_text(),
+                                 re.M).group(1))
+    assert 0.3 < first_time < 0.32  # continued, not restarted
+    assert (case / "log.pisoFoam.1").exists()  # the first run's log is kept
+
+
+def test_runaway_courant_number_stops_with_reason_and_log(tmp_path):
+    # A fixed step 30x the stable one: the run must stop with the reason, keeping its log.
+    spec = CaseSpec(mesh="tiny", model="OEM", T_1=0.0, T_2=0.5, dt=0.25,
+                    write_interval_T=0.05)
+    case = write_case(spec, tmp_path / "c")
+    with pytest.raises(RunError) as err:
+        run_case(case, progress=False, log_fn=lambda s: None)
+    msg = str(err.value)
+    assert re.search(r"Courant number ran away|NaN|pisoFoam (stopped|exited)", msg)
+    assert "log.pisoFoam" in msg and (case / "log.pisoFoam").exists()
+    assert (case / "constant/polyMesh/faces").exists()  # nothing written is removed
