@@ -5,6 +5,8 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO_DIR ?= demo
+# The demo: a tiny-mesh LDOEM case on 2 ranks, averaged over T = 4..6 (about 5 min here).
+DEMO_ARGS ?= --opening 1.0 --model LDOEM --mesh tiny --np 2 --t1 4 --t2 6 --write-interval 0.5
 export WM_PROJECT_DIR ?= /usr/share/openfoam
 # Open MPI refuses root without these (CI runs as root).
 export OMPI_ALLOW_RUN_AS_ROOT := 1
@@ -35,7 +37,12 @@ models: openfoam venv
 	$(VPY) -m foamcases build-models
 
 demo: setup
-	$(VPY) -m foamcases demo --dir $(DEMO_DIR)
+	@[ -f $(DEMO_DIR)/case/case.json ] || $(VPY) -m foamcases new $(DEMO_DIR)/case $(DEMO_ARGS)
+	$(VPY) -m foamcases run $(DEMO_DIR)/case --resume
+	$(VPY) -m foamcases info $(DEMO_DIR)/case
+	$(VPY) -m analysis report $(DEMO_DIR)/case --out $(DEMO_DIR)/report --force
+	@echo
+	@echo "Demo done. Case: $(DEMO_DIR)/case   Report: $(DEMO_DIR)/report/report.md"
 
 lint: venv
 	$(VPY) -m ruff check foamcases analysis hrsph_ref tests benchmarks
@@ -44,7 +51,7 @@ test: setup lint
 	$(VPY) -m pytest -q -ra
 
 bench: setup
-	$(VPY) -m benchmarks
+	$(VPY) benchmarks/foamcases_cost.py
 
 clean-demo:
 	rm -rf $(DEMO_DIR)

@@ -41,6 +41,7 @@ LIB_NAME = "libengineLESModels.so"
 OPENFOAM_API = "1912"  # the API the C++ sources are written against
 SOURCE_DIR = Path(__file__).resolve().parent / "lesmodels"
 DEBIAN_ETC = "/usr/share/openfoam"  # Debian binaries need WM_PROJECT_DIR pointing here
+DEBIAN_SOLVER = "/usr/bin/pisoFoam"
 # Bumped whenever the build recipe itself changes, so that old stamps are invalidated.
 RECIPE_VERSION = "1"
 # src/ folders whose lnInclude the library's Make/options needs (the first two are wmake's
@@ -206,8 +207,8 @@ _ARCH_RE = re.compile(r"label=(\d+);scalar=(\d+)")
 def detect_openfoam(env: dict[str, str]) -> FoamInstall:
     """Ask pisoFoam for its API, patch level, label and scalar size."""
     solver = shutil.which("pisoFoam", path=env.get("PATH"))
-    if solver is None and Path("/usr/bin/pisoFoam").exists():
-        solver = "/usr/bin/pisoFoam"
+    if solver is None and Path(DEBIAN_SOLVER).exists():
+        solver = DEBIAN_SOLVER
     if solver is None:
         raise BuildError(
             "OpenFOAM is not installed: no pisoFoam on PATH. On Debian 12 install v1912 with "

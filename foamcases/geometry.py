@@ -146,8 +146,8 @@ def _ring_grading(spec: CaseSpec) -> dict[str, Grading]:
     # Direction 1 of a ring block runs outwards. Cells shrink towards the walls at R_e (exhaust
     # pipe) and R (liner); ring C is fine at r = R where the jets enter the cylinder.
     return {
-        "A": Grading(((1.0, 1.0, 0.3),)),
-        "B": Grading(((0.5, 0.5, 1.0), (0.5, 0.5, 0.2))),
+        "A": Grading(((1.0, 1.0, 0.5),)),
+        "B": Grading(((0.5, 0.5, 1.0), (0.5, 0.5, 0.35))),
         "C": Grading(((1.0, 1.0, 4.0),)),
     }
 
@@ -175,7 +175,7 @@ def topology(spec: CaseSpec) -> Topology:
     # Fine at z = 0 (port edge, separation) and at the head; uniform through the planes.
     layers.append(Layer("cyl", "z0", "zc", ("core", "A", "B"), res.n_zc,
                         Grading(((0.1, 0.15, 4.0), (0.75, 0.7, 1.0), (0.15, 0.15, 0.25)))))
-    layers.append(Layer("exh", "zc", "ze", ("core", "A"), res.n_ze, Grading(((1.0, 1.0, 5.0),))))
+    layers.append(Layer("exh", "zc", "ze", ("core", "A"), res.n_ze, Grading(((1.0, 1.0, 3.0),))))
 
     counts = {"A": res.n_ra, "B": res.n_rb, "C": res.n_rc}
     rgrad = _ring_grading(spec)

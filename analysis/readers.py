@@ -1,0 +1,197 @@
+"""Read what a foamcases case wrote: planes, lines, probe, fluxes, cost; full fields via pyvista.
+
+Layout written by the case's function objects (templates/system/controlDict):
+    postProcessing/planes/<t>/z0..z6.vtp, meridional.vtp   cutting planes (cell values)
+    postProcessing/lines/<t>/<set>_<f1>_<f2>...xy          sets z1, z3, z5 (along x), wall (z)
+    postProcessing/probes/<t0>/U, p                         monitor point, every step
+    postProcessing/{inlet,outlet}Flux/<t0>/surfaceFieldValue.dat
+A resumed run starts a new <t0> folder for the per-step series; they are concatenated here.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+N_COMPONENTS = {3: "vector", 1: "scalar", 6: "symmTensor", 9: "tensor"}
+
+
+class MissingData(LookupError):
+    """An input the case has not written (yet); the message says which and why."""
+
+
+@dataclass
+class Plane:
+    xyz: np.ndarray  # (N, 3) face centres
+    area: np.ndarray  # (N,)
+    fields: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass
+class Line:
+    coord: np.ndarray  # (M,) the set's axis coordinate (x for z1..z5, z for 'wall')
+    fields: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def _times(folder: Path) -> list[Path]:
+    out = []
+    if folder.is_dir():
+        for d in folder.iterdir():
+            try:
+                float(d.name)
+            except ValueError:
+                continue
+            if d.is_dir():
+                out.append(d)
+    return sorted(out, key=lambda d: float(d.name))
+
+
+def case_record(case: Path) -> dict:
+    path = Path(case) / "case.json"
+    if not path.exists():
+        raise MissingData(f"{case}: no case.json (not a foamcases case)")
+    return json.loads(path.read_text())
+
+
+def run_record(case: Path) -> dict | None:
+    path = Path(case) / "run.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def sample_times(case: Path, kind: str = "planes") -> list[str]:
+    return [d.name for d in _times(Path(case) / "postProcessing" / kind)]
+
+
+def latest_sample_time(case: Path, kind: str = "planes", need: str | None = None) -> str:
+    """The latest written sample time; with need, the latest that holds that field."""
+    times = sample_times(case, kind)
+    if not times:
+        raise MissingData(f"{case}: no postProcessing/{kind} written yet (run the case first)")
+    if need is None:
+        return times[-1]
+    for t in reversed(times):
+        folder = Path(case) / "postProcessing" / kind / t
+        if kind == "planes":
+            f = folder / "z1.vtp"
+            if f.exists() and need in _vtp_arrays(f):
+                return t
+        elif any(need in p.stem.split("_")[1:] for p in folder.glob("*.xy")):
+            return t
+    raise MissingData(f"{case}: no postProcessing/{kind} time holds {need} (averaging not "
+                      "started: the run has not reached T_1)")
+
+
+def _vtp_arrays(path: Path) -> list[str]:
+    import pyvista as pv
+
+    return list(pv.read(path).cell_data.keys())
+
+
+def read_plane(case: Path, name: str, time: str) -> Plane:
+    import pyvista as pv
+
+    path = Path(case) / "postProcessing/planes" / time / f"{name}.vtp"
+    if not path.exists():
+        raise MissingData(f"{path} missing")
+    mesh = pv.read(path)
+    sized = mesh.compute_cell_sizes(length=False, area=True, volume=False)
+    xyz = np.asarray(mesh.cell_centers().points, dtype=float)
+    fields = {k: np.asarray(mesh.cell_data[k], dtype=float) for k in mesh.cell_data.keys()}
+    return Plane(xyz, np.asarray(sized.cell_data["Area"], dtype=float), fields)
+
+
+def read_line(case: Path, name: str, time: str) -> Line:
+    folder = Path(case) / "postProcessing/lines" / time
+    files = sorted(folder.glob(f"{name}_*.xy"))
+    if not files:
+        raise MissingData(f"{folder}/{name}_*.xy missing")
+    coord = None
+    fields: dict[str, np.ndarray] = {}
+    for f in files:
+        names = f.stem[len(name) + 1:].split("_")
+        data = np.atleast_2d(np.loadtxt(f))
+        ncomp = (data.shape[1] - 1) // len(names)
+        if ncomp not in N_COMPONENTS or ncomp * len(names) + 1 != data.shape[1]:
+            raise ValueError(f"{f}: {data.shape[1]} columns do not fit fields {names}")
+        if coord is None:
+            coord = data[:, 0]
+        for i, n in enumerate(names):
+            block = data[:, 1 + i * ncomp: 1 + (i + 1) * ncomp]
+            fields[n] = block[:, 0] if ncomp == 1 else block
+    return Line(coord, fields)
+
+
+_VEC = re.compile(r"\(([^)]*)\)")
+
+
+def read_probe(case: Path, field_name: str = "U") -> tuple[np.ndarray, np.ndarray]:
+    """Time and values of the monitor point, over every (resumed) run segment."""
+    ts, vs = [], []
+    for d in _times(Path(case) / "postProcessing/probes"):
+        path = d / field_name
+        if not path.exists():
+            continue
+        for line in path.read_text().splitlines():
+            if not line.strip() or line.lstrip().startswith("#"):
+                continue
+            head, _, rest = line.strip().partition(" ")
+            m = _VEC.search(rest)
+            vals = [float(x) for x in (m.group(1) if m else rest).split()]
+            ts.append(float(head))
+            vs.append(vals)
+    if not ts:
+        raise MissingData(f"{case}: no probe data for {field_name}")
+    t = np.asarray(ts)
+    v = np.asarray(vs)
+    order = np.argsort(t, kind="stable")
+    t, v = t[order], v[order]
+    keep = np.concatenate([np.diff(t) > 0, [True]])  # a resumed segment repeats its first time
+    return t[keep], (v[keep, 0] if v.shape[1] == 1 else v[keep])
+
+
+def read_flux(case: Path, patch: str) -> tuple[np.ndarray, np.ndarray]:
+    ts, qs = [], []
+    for d in _times(Path(case) / "postProcessing" / f"{patch}Flux"):
+        data = np.atleast_2d(np.loadtxt(d / "surfaceFieldValue.dat"))
+        ts.append(data[:, 0])
+        qs.append(data[:, 1])
+    if not ts:
+        raise MissingData(f"{case}: no {patch} flux written")
+    return np.concatenate(ts), np.concatenate(qs)
+
+
+def is_decomposed_only(case: Path) -> bool:
+    case = Path(case)
+    serial = [d for d in _times(case) if float(d.name) > 0]
+    return (case / "processor0").is_dir() and not serial
+
+
+def read_full_field(case: Path, time: float | None = None, fields: tuple[str, ...] = ("U",)):
+    """The internal mesh with cell and point data at a time (latest by default).
+
+    Works on reconstructed cases and on decomposed ones (processor*/)."""
+    import pyvista as pv
+
+    case = Path(case)
+    foam = case / "case.foam"
+    if not foam.exists():
+        foam.write_text("")
+    reader = pv.POpenFOAMReader(str(foam))
+    if is_decomposed_only(case):
+        reader.case_type = "decomposed"
+    times = [t for t in reader.time_values if t > 0]
+    if not times:
+        raise MissingData(f"{case}: no written time directory (run longer than one write "
+                          "interval, or `reconstructPar` a parallel run)")
+    reader.set_active_time_value(time if time is not None else times[-1])
+    reader.disable_all_cell_arrays()
+    for f in fields:
+        if f in reader.cell_array_names:
+            reader.enable_cell_array(f)
+    reader.cell_to_point_creation = True
+    mesh = reader.read()["internalMesh"]
+    return mesh, reader.active_time_value

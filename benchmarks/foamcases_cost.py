@@ -1,0 +1,126 @@
+"""pisoFoam cost per time step and per cell-step on each mesh preset, serial and on 2 ranks,
+and the core hours of a run from T = 0 to T_2 (measured per-step cost x estimated steps).
+
+    python benchmarks/foamcases_cost.py [--presets tiny,coarse,medium] [--steps 40] [--ranks 1,2]
+
+Writes benchmarks/results/foamcases_cost.md and .csv. Each run starts from the generated
+initial state, at the fixed time step max_co would give at the start; the first 5 steps
+(start-up, first GAMG agglomeration) are left out of the per-step cost.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import re
+import shutil
+import tempfile
+from pathlib import Path
+
+from foamcases.dictionaries import write_case
+from foamcases.runner import _run_simple, run_solver
+from foamcases.spec import PRESETS, CaseSpec
+
+RESULTS = Path(__file__).resolve().parent / "results"
+SKIP = 5
+
+
+def measure(preset: str, ranks: int, steps: int, model: str, workdir: Path) -> dict:
+    base = CaseSpec(mesh=preset, model=model)
+    dt = base.dt_initial
+    t2 = (steps * dt) / base.t_scale
+    spec = CaseSpec(mesh=preset, model=model, np=ranks, dt=dt, T_1=0.0, T_2=t2,
+                    write_interval_T=t2)
+    case = write_case(spec, workdir / f"{preset}_{model}_np{ranks}", force=True)
+    quiet = lambda s: None  # noqa: E731
+    _run_simple(case, "blockMesh", ["blockMesh"], quiet)
+    if ranks > 1:
+        _run_simple(case, "decomposePar", ["decomposePar"], quiet)
+    res = run_solver(case, spec, progress=False, log_fn=quiet)
+    text = res.log.read_text()
+    ex = [float(x) for x in re.findall(r"^ExecutionTime = (\S+) s", text, re.M)]
+    ck = [float(x) for x in re.findall(r"ClockTime = (\S+) s", text, re.M)]
+    n = len(ex) - SKIP
+    per_step = (ex[-1] - ex[SKIP - 1]) / n
+    wall_step = (ck[-1] - ck[SKIP - 1]) / n if ck[-1] > ck[SKIP - 1] else per_step
+    shutil.rmtree(case)
+    full = CaseSpec(mesh=preset, model=model)
+    return {
+        "preset": preset, "model": model, "ranks": ranks, "cells": spec.cells,
+        "steps_timed": n, "s_per_step": per_step,
+        "core_s_per_cell_step": per_step * ranks / spec.cells,
+        "wall_s_per_step": wall_step, "dt": dt,
+        "steps_T0_T2": full.steps_estimate,
+        "core_h_T0_T2": per_step * ranks * full.steps_estimate / 3600,
+        "core_h_T25_T30": per_step * ranks * full.steps_estimate * (5 / 30) / 3600,
+        "basis": "measured",
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--presets", default="tiny,coarse,medium")
+    ap.add_argument("--ranks", default="1,2")
+    ap.add_argument("--steps", type=int, default=40)
+    ap.add_argument("--model", default="LDOEM")
+    a = ap.parse_args()
+    rows = []
+    work = Path(tempfile.mkdtemp(prefix="foamcost"))
+    for preset in a.presets.split(","):
+        for ranks in (int(r) for r in a.ranks.split(",")):
+            steps = a.steps if preset != "medium" else max(SKIP + 10, a.steps // 2)
+            row = measure(preset, ranks, steps, a.model, work)
+            print(row, flush=True)
+            rows.append(row)
+    # Presets too big to run here: extrapolate from the largest measured per-cell-step cost.
+    measured = {r["preset"] for r in rows}
+    for preset in PRESETS:
+        if preset in measured:
+            continue
+        for ranks in (1, 2):
+            ref = max((r for r in rows if r["ranks"] == ranks), key=lambda r: r["cells"])
+            full = CaseSpec(mesh=preset, model=a.model)
+            per_step = ref["core_s_per_cell_step"] * full.cells / ranks
+            rows.append({
+                "preset": preset, "model": a.model, "ranks": ranks, "cells": full.cells,
+                "steps_timed": 0, "s_per_step": per_step,
+                "core_s_per_cell_step": ref["core_s_per_cell_step"], "wall_s_per_step": per_step,
+                "dt": full.dt_initial, "steps_T0_T2": full.steps_estimate,
+                "core_h_T0_T2": per_step * ranks * full.steps_estimate / 3600,
+                "core_h_T25_T30": per_step * ranks * full.steps_estimate * (5 / 30) / 3600,
+                "basis": f"extrapolated from {ref['preset']}",
+            })
+    RESULTS.mkdir(exist_ok=True)
+    with (RESULTS / "foamcases_cost.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    lines = [
+        "# pisoFoam cost per preset (Debian OpenFOAM v1912, this 2-core machine)",
+        "",
+        f"Model {a.model}; command: `python benchmarks/foamcases_cost.py`. Steps after the first "
+        f"{SKIP} timed from the solver's ExecutionTime; the time step is the start time step of "
+        "max Co = 0.8 at the exhaust speed over the smallest cell, so the step counts to T_2 are "
+        "estimates (the adjustable step of a real run follows the actual Courant number).",
+        "",
+        "| preset | cells | ranks | s/step | core µs/cell-step | dt | steps T=0..30 "
+        "| core h T=0..30 | core h T=25..30 | basis |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['preset']} | {r['cells']} | {r['ranks']} | {r['s_per_step']:.4g} | "
+            f"{1e6 * r['core_s_per_cell_step']:.3g} | {r['dt']:.3g} | {r['steps_T0_T2']} | "
+            f"{r['core_h_T0_T2']:.3g} | {r['core_h_T25_T30']:.3g} | {r['basis']} |")
+    serial = {r["preset"]: r for r in rows if r["ranks"] == 1 and r["basis"] == "measured"}
+    par = {r["preset"]: r for r in rows if r["ranks"] == 2 and r["basis"] == "measured"}
+    lines += ["", "Speed-up on 2 ranks (wall time per step, serial / parallel): " + ", ".join(
+        f"{p} {serial[p]['wall_s_per_step'] / par[p]['wall_s_per_step']:.2f}x"
+        for p in serial if p in par) + "."]
+    (RESULTS / "foamcases_cost.md").write_text("\n".join(lines) + "\n")
+    shutil.rmtree(work, ignore_errors=True)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
