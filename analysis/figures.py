@@ -13,6 +13,7 @@ from pathlib import Path
 
 import matplotlib as mpl
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 from matplotlib.tri import Triangulation
 from numpy.typing import ArrayLike
@@ -75,20 +76,25 @@ def plot_profiles(
             for case in cases:  # after the data, so that the legend lists cases first
                 if fits and plane in fits.get(case, {}):
                     xf, vf = (np.asarray(a, dtype=float) for a in fits[case][plane])
-                    bottom.plot(xf, vf, "--", color=colour[case], lw=1.3,
-                                label=f"{case}, {fit_label}")
+                    bottom.plot(
+                        xf, vf, "--", color=colour[case], lw=1.3, label=f"{case}, {fit_label}"
+                    )
             top.set_title(plane)
             bottom.set_xlabel("x / R")
         axes[0, 0].set_ylabel("V_z / V_b")
         axes[1, 0].set_ylabel("V_theta / V_b")
         # one legend below the panels: inside, it would hide the profiles near the wall
-        entries: dict[str, object] = {}
+        entries: dict[str, Artist] = {}
         for ax in axes[1]:  # every case and fit, even one missing from some plane
             for handle, name in zip(*ax.get_legend_handles_labels(), strict=True):
                 entries.setdefault(name, handle)
         fits_last = sorted(entries, key=lambda name: name.endswith(fit_label))
-        fig.legend([entries[n] for n in fits_last], fits_last, loc="outside lower center",
-                   ncols=max(min(len(entries), 6), 1))
+        fig.legend(
+            [entries[n] for n in fits_last],
+            fits_last,
+            loc="outside lower center",
+            ncols=max(min(len(entries), 6), 1),
+        )
     return _save(fig, path)
 
 
@@ -162,6 +168,14 @@ def plot_series(
     return _save(fig, path)
 
 
+def _height(aspect: float, rows: int) -> float:
+    """Figure height (in) for ``rows`` equal-aspect panels of height/width ``aspect`` in a
+    10 in wide figure: about 8 in of plot width, 0.5 in per row for title and ticks, 0.5 in
+    for the z label, so that the panels fill the width without empty bands between rows."""
+    row = min(8.0 * aspect, 5.0) + 0.5
+    return max(row * rows + 0.5, 2.0)
+
+
 def _triangulation(x: np.ndarray, z: np.ndarray, max_ratio: float | None) -> Triangulation:
     """Delaunay triangles in the (z, x) plane, without those that bridge across walls.
 
@@ -209,21 +223,22 @@ def plot_meridional_map(
     finite = np.concatenate([a[np.isfinite(a)].ravel() for a in arrays.values()])
     lo = float(finite.min()) if vmin is None else vmin
     hi = float(finite.max()) if vmax is None else vmax
-    # height from the aspect ratio of the plane, so that equal axes fill the width
     aspect = (np.nanmax(xs) - np.nanmin(xs)) / max(np.nanmax(zs) - np.nanmin(zs), 1e-12)
-    row = float(np.clip(8.5 * aspect + 0.9, 2.2, 6.0))
     tri = _triangulation(xs.ravel(), zs.ravel(), max_ratio) if xs.ndim == 1 else None
     with mpl.rc_context(STYLE | {"axes.grid": False}):
-        fig = Figure(figsize=(10.0, row * len(arrays)), layout="constrained")
+        fig = Figure(figsize=(10.0, _height(aspect, len(arrays))), layout="constrained")
         axes = np.atleast_1d(fig.subplots(len(arrays), 1, sharex=True, squeeze=False)[:, 0])
         for ax, (name, a) in zip(axes, arrays.items(), strict=True):
             if tri is not None:
-                mappable = ax.tripcolor(tri, a.ravel(), cmap=cmap, vmin=lo, vmax=hi,
-                                        shading="gouraud")
+                mappable = ax.tripcolor(
+                    tri, a.ravel(), cmap=cmap, vmin=lo, vmax=hi, shading="gouraud"
+                )
             else:
-                mappable = ax.pcolormesh(zs, xs, np.ma.masked_invalid(a), cmap=cmap, vmin=lo,
-                                         vmax=hi, shading="auto")
+                mappable = ax.pcolormesh(
+                    zs, xs, np.ma.masked_invalid(a), cmap=cmap, vmin=lo, vmax=hi, shading="auto"
+                )
             ax.set_aspect("equal")
+            ax.margins(0.01)
             ax.set_ylabel("x / R")
             if name:
                 ax.set_title(name)
@@ -264,15 +279,21 @@ def plot_streamlines(
     x, z, ux, uz = _grid_axes(X, Z, Ux, Uz)
     speed = np.hypot(ux, uz)
     aspect = (x.max() - x.min()) / max(z.max() - z.min(), 1e-12)
-    height = float(np.clip(8.5 * aspect + 0.9, 2.2, 6.0))
     with mpl.rc_context(STYLE | {"axes.grid": False}):
-        fig = Figure(figsize=(10.0, height), layout="constrained")
+        fig = Figure(figsize=(10.0, _height(aspect, 1)), layout="constrained")
         ax = fig.subplots()
-        mesh = ax.pcolormesh(z, x, np.ma.masked_invalid(speed.T), cmap="viridis",
-                             shading="auto")
+        mesh = ax.pcolormesh(z, x, np.ma.masked_invalid(speed.T), cmap="viridis", shading="auto")
         # streamplot wants rows along its y axis (here x) and masked, not NaN, gaps
-        ax.streamplot(z, x, np.ma.masked_invalid(uz.T), np.ma.masked_invalid(ux.T),
-                      color="white", linewidth=0.8, density=density, arrowsize=0.9)
+        ax.streamplot(
+            z,
+            x,
+            np.ma.masked_invalid(uz.T),
+            np.ma.masked_invalid(ux.T),
+            color="white",
+            linewidth=0.8,
+            density=density,
+            arrowsize=0.9,
+        )
         ax.set_aspect("equal")
         ax.set_xlim(z.min(), z.max())
         ax.set_ylim(x.min(), x.max())

@@ -134,7 +134,7 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("--t1", type=float, help="start of averaging, T units (default 25)")
     n.add_argument("--t2", type=float, help="end time, T units (default 30)")
     n.add_argument("--max-co", type=float, help="max Courant number (default 0.8)")
-    n.add_argument("--dt", type=float, help="fixed time step in t units (default: adjustable)")
+    n.add_argument("--dt", type=float, help="time step in t units (default: from --max-co)")
     n.add_argument("--intensity", type=float, help="inlet turbulence intensity (default 0)")
     n.add_argument("--write-interval", type=float, help="write interval in T units (default 1)")
     n.add_argument("--set", action="append", metavar="NAME=VALUE",

@@ -483,8 +483,8 @@ def _source_files() -> list[Path]:
     files = []
     for path in sorted(SOURCE_DIR.rglob("*")):
         rel = path.relative_to(SOURCE_DIR)
-        if not path.is_file() or skip_dirs & set(rel.parts):
-            continue
+        if not path.is_file() or skip_dirs & set(rel.parts) or path.suffix == ".md":
+            continue  # documentation does not change the library
         # wmake's own output folders Make/<WM_OPTIONS>/ would change on every build
         if rel.parts[0] == "Make" and len(rel.parts) > 2:
             continue

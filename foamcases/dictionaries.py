@@ -158,7 +158,6 @@ def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
                 "run `python -m foamcases build-models` first"
             )
         libs = f'"{lib}"'
-    adjustable = spec.dt is None
     u_speed = math.hypot(spec.V_r_i, spec.V_theta_i)
     k_inlet = 1.5 * (spec.inlet_intensity * u_speed) ** 2
     vals: dict[str, object] = {
@@ -169,13 +168,11 @@ def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
         "T_2": spec.T_2,
         "end_time": f"{spec.end_time:.10g}",
         "dt": f"{spec.dt_initial:.6g}",
-        "write_control": "adjustableRunTime" if adjustable else "runTime",
+        "write_control": "runTime",
         "write_interval": f"{spec.write_interval:.10g}",
         "write_interval_T": spec.write_interval_T,
         "write_precision": 12,
-        "adjust_time_step": "yes" if adjustable else "no",
         "max_co": spec.max_co,
-        "max_dt": f"{min(spec.write_interval, 0.05 * spec.t_scale):.6g}",
         "libs": libs,
         "start_average": f"{spec.start_average:.10g}",
         "average_fields": _average_fields(m.has_k),

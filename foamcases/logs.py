@@ -17,6 +17,7 @@ class LogState:
     """What a solver log has said so far; feed() it lines as they arrive."""
 
     time: float | None = None
+    dt: float | None = None  # the last step's size, from consecutive times
     steps: int = 0
     co_mean: float | None = None
     co_max: float | None = None
@@ -46,7 +47,10 @@ class LogState:
             return
         m = _TIME.match(s)
         if m:
-            self.time = float(m.group(1))
+            t = float(m.group(1))
+            if self.time is not None:
+                self.dt = t - self.time
+            self.time = t
             self.steps += 1
             return
         m = _CO.match(s)

@@ -135,7 +135,9 @@ def run_solver(
 ) -> SolverResult:
     """pisoFoam (serial or mpirun), watched: stops on FOAM FATAL, NaN or a Courant runaway."""
     if co_limit is None:
-        co_limit = max(2.0, 5.0 * spec.max_co) if spec.dt is None else 10.0
+        # pisoFoam runs at a fixed step: a Courant number several times the design value
+        # means the flow is blowing up, not just a gust.
+        co_limit = max(3.0, 5.0 * spec.max_co) if spec.dt is None else 10.0
     cmd = ["pisoFoam"]
     if spec.np > 1:
         cmd = ["mpirun", "-np", str(spec.np), "pisoFoam", "-parallel"]
@@ -259,6 +261,7 @@ def run_case(
         "cpu_s": round(res.cpu_s, 3),
         "total_wall_s": round(time.monotonic() - t_start, 3),
         "co_max_seen": res.co_max_seen,
+        "dt": spec.dt_initial,
         "log": res.log.name,
     }
     history = []

@@ -21,6 +21,10 @@ PROFILE_PLANES = (1, 3, 5)
 MONITOR_OVER_R = (0.27, 0.0, 0.55)
 
 
+# Peak speed in the domain over the exhaust pipe's bulk speed (see CaseSpec.dt_initial).
+U_PEAK_FACTOR = 2.0
+
+
 class SpecError(ValueError):
     """A parameter out of its allowed range; the message names both."""
 
@@ -101,7 +105,7 @@ class CaseSpec:
     T_1: float = 25.0
     T_2: float = 30.0
     max_co: float = 0.8
-    dt: float | None = None  # fixed time step (t units); None: adjustable from max_co
+    dt: float | None = None  # fixed time step (t units); None: from max_co (dt_initial)
     write_interval_T: float = 1.0  # time between written fields, in T units
     np: int = 1
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
@@ -260,10 +264,13 @@ class CaseSpec:
 
     @property
     def dt_initial(self) -> float:
-        """Start (or fixed) time step: max_co at the exhaust speed over the smallest cell."""
+        """Start (or fixed) time step: max_co at the peak speed over the smallest cell.
+
+        The peak speed is taken as twice the exhaust pipe's bulk speed (the vena contracta at
+        the head and the swirl; measured: max Co 1.5 at dt = 0.013 on tiny, i.e. 1.9x)."""
         if self.dt is not None:
             return self.dt
-        u_max = self.bulk_velocity * (self.R / self.R_e) ** 2
+        u_max = U_PEAK_FACTOR * self.bulk_velocity * (self.R / self.R_e) ** 2
         return self.max_co * self.delta_min / u_max
 
     @property

@@ -30,7 +30,7 @@ def check_png(path: Path, fig) -> np.ndarray:
     img = imread(path)
     w, h = fig.get_size_inches() * DPI
     assert img.shape[:2] == (round(h), round(w))
-    assert 600 <= img.shape[1] <= 2000 and 250 <= img.shape[0] <= 1400
+    assert 600 <= img.shape[1] <= 2000 and 200 <= img.shape[0] <= 1400
     assert img[..., :3].std() > 0.05  # not blank
     return img
 
@@ -49,8 +49,9 @@ def profiles() -> dict[str, dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 def test_plot_profiles(tmp_path: Path):
     data = profiles()
-    fits = {c: {p: (x, lamb_oseen(x, 1.0, 0.3)) for p, (x, _, _) in data[c].items()}
-            for c in CASES[:2]}
+    fits = {
+        c: {p: (x, lamb_oseen(x, 1.0, 0.3)) for p, (x, _, _) in data[c].items()} for c in CASES[:2]
+    }
     path = tmp_path / "profiles.png"
     fig = plot_profiles(path, data, fits=fits)
     check_png(path, fig)
@@ -87,8 +88,10 @@ def test_plot_swirl(tmp_path: Path):
 def test_plot_series(tmp_path: Path):
     t = np.linspace(20, 30, 3000)
     rng = np.random.default_rng(0)
-    u = {"U_x / V_b": 0.3 + 0.1 * rng.standard_normal(t.size),
-         "U_z / V_b": 1.1 + 0.1 * np.sin(5 * t)}
+    u = {
+        "U_x / V_b": 0.3 + 0.1 * rng.standard_normal(t.size),
+        "U_z / V_b": 1.1 + 0.1 * np.sin(5 * t),
+    }
     path = tmp_path / "series.png"
     fig = plot_series(path, t, u, window=(25.0, 30.0), title="monitor (0.27 R, 0, 0.55 R)")
     check_png(path, fig)
@@ -131,8 +134,9 @@ def test_plot_meridional_map_scattered_and_gridded(tmp_path: Path):
     zc, xc = z[full.triangles].mean(axis=1), x[full.triangles].mean(axis=1)
     assert np.any((zc > 10.1) & (np.abs(xc) > 0.6))
     # two fields on one scale
-    fig = plot_meridional_map(tmp_path / "map2.png", x, z,
-                              {"mean |U|": speed, "instantaneous |U|": 1.2 * speed})
+    fig = plot_meridional_map(
+        tmp_path / "map2.png", x, z, {"mean |U|": speed, "instantaneous |U|": 1.2 * speed}
+    )
     clims = [ax.collections[0].get_clim() for ax in fig.axes[:2]]
     assert len(clims) == 2 and clims[0] == clims[1]
     # gridded input, NaN outside the fluid

@@ -201,6 +201,33 @@ def test_vortex_centre_plane_off_axis(centre):
     assert np.hypot(*centre) > 0.005
 
 
+def test_vortex_centre_plane_spiral_inflow():
+    """A converging spiral (radial inflow near the core) still has its in-plane zero at the
+    centre; a vortex in a uniform cross-flow has it where the cross-flow cancels the swirl."""
+    xyz, area, _ = polar_mesh(n_r=40)
+    centre = (0.04, 0.0)
+    U = lamb_oseen_field(xyz, Omega=2.0, c=0.3, centre=centre)
+    dx, dy = xyz[:, 0] - centre[0], xyz[:, 1] - centre[1]
+    sink = -0.5 * np.exp(-(dx**2 + dy**2) / 0.09)  # u_r = -0.5 r exp(-r^2 / c^2)
+    U[:, 0] += sink * dx
+    U[:, 1] += sink * dy
+    xc, yc = vortex_centre_plane(xyz, area, U)
+    assert np.hypot(xc - centre[0], yc - centre[1]) < 0.005
+    # solid-body rotation (Omega = 2) in a cross-flow U_y = -0.1: zero at x = 0.05 exactly
+    U = plug_solid_body(xyz, 2.0, 1.0)
+    U[:, 1] -= 0.1
+    xc, yc = vortex_centre_plane(xyz, area, U)
+    assert xc == pytest.approx(0.05, abs=1e-9) and yc == pytest.approx(0.0, abs=1e-9)
+
+
+def test_vortex_centre_line_off_line_vortex():
+    """A vortex centred off the line, at (0.04, 0.02): U_y on y = 0 still vanishes at x = 0.04."""
+    x = np.linspace(-1, 1, 81)
+    pts = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    U = lamb_oseen_field(pts, Omega=2.0, c=0.3, centre=(0.04, 0.02))
+    assert vortex_centre_line(x, U[:, 1]) == pytest.approx(0.04, abs=0.005)
+
+
 def test_vortex_centre_line_and_shift():
     x = np.linspace(-1, 1, 81)
     x0 = 0.04
@@ -312,9 +339,10 @@ def test_integral_time_scale_ar1(method, seed):
     t = 0.5 + dt * np.arange(n)
     tau = integral_time_scale(t, ar1(phi, n, seed), method=method)
     assert tau == pytest.approx(tau_exact, rel=0.10)
-    # white noise has tau = dt / 2 with this definition, far from the AR(1) value
+    # white noise (phi = 0) has tau = dt / 2 with this definition: checks the half sample at
+    # lag 0, which the 10 % above cannot see (it is 5 % of the AR(1) value)
     white = integral_time_scale(t, np.random.default_rng(seed).standard_normal(n), method=method)
-    assert white < 0.2 * tau_exact
+    assert white == pytest.approx(0.5 * dt, rel=0.1)
 
 
 def test_integral_time_scale_nonuniform_sampling():

@@ -1,0 +1,101 @@
+"""End to end on a real tiny OpenFOAM run: `python -m analysis report` writes every file."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analysis.__main__ import main
+from analysis.readers import read_plane
+from foamcases.dictionaries import write_case
+from foamcases.runner import run_case
+from foamcases.spec import CaseSpec
+
+pytestmark = pytest.mark.openfoam
+
+KEYS = ("opening", "model", "cells", "Re", "S_d", "planes_z_over_R", "swirl_number", "F_zz_norm",
+        "F_theta_z_norm", "lamb_oseen", "solid_body", "centre_slope",
+        "separation_length_over_R", "stat_error", "boundary_layer_delta_over_R",
+        "averaging_window", "cost")
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    root = tmp_path_factory.mktemp("rep")
+    cases = []
+    for name, opening in (("a100", 1.0), ("a50", 0.5)):
+        spec = CaseSpec(mesh="tiny", model="OEM", opening=opening, T_1=0.02, T_2=0.06,
+                        write_interval_T=0.03)
+        case = write_case(spec, root / name)
+        run_case(case, progress=False, log_fn=lambda s: None)
+        cases.append(case)
+    out = root / "report"
+    assert main(["report", *map(str, cases), "--out", str(out)]) == 0
+    return cases, out, json.loads((out / "summary.json").read_text())
+
+
+def _walk(obj, path=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _walk(v, f"{path}.{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _walk(v, f"{path}[{i}]")
+    else:
+        yield path, obj
+
+
+def test_every_file_is_written(report):
+    _, out, summary = report
+    assert set(summary) == {"a100", "a50"}
+    for name in summary:
+        for f in (f"{name}_swirl.csv", f"{name}_profile_z1.csv", f"{name}_profile_z3.csv",
+                  f"{name}_profile_z5.csv", f"{name}_monitor_U.csv"):
+            assert (out / f).stat().st_size > 100, f
+    pngs = sorted(out.glob("*.png"))
+    assert {"profiles.png", "swirl.png"} <= {p.name for p in pngs}
+    assert len(pngs) >= 2 + 2 * 5  # + per case: monitor, 2 maps, streamlines, vorticity
+    for p in pngs:
+        data = p.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, p.name
+    md = (out / "report.md").read_text()
+    assert "## Swirl number and fluxes" in md and "profiles.png" in md
+
+
+def test_summary_numbers_are_finite_or_null_with_a_reason(report):
+    _, _, summary = report
+    for name, s in summary.items():
+        assert set(KEYS) <= set(s), name
+        for path, v in _walk({k: s[k] for k in KEYS}):
+            if v is None:
+                top = path.split(".")[1].split("[")[0]
+                assert any(top in k or k in path for k in s["notes"]), (name, path)
+            elif isinstance(v, float):
+                assert math.isfinite(v), (name, path)
+        assert s["cost"]["steps"] >= 50 and s["cost"]["ranks"] == 1
+        assert s["S_d"] == pytest.approx(0.22)
+        assert s["averaging_window"]["T_1"] == pytest.approx(0.02)
+
+
+def test_fluxes_obey_continuity_and_cauchy_schwarz(report):
+    # Independent of the measures' code: F_zz >= Q^2 / A on every plane (equality for plug
+    # flow), with Q the volume flux of the mean field through the plane, which is pi R^2 V_b.
+    cases, _, summary = report
+    for case in cases:
+        s = summary[case.name]
+        t = f"{s['sample_time']:.10g}"
+        t = next(p.name for p in (case / "postProcessing/planes").iterdir()
+                 if float(p.name) == s["sample_time"]) if not (
+            case / "postProcessing/planes" / t).exists() else t
+        for k in range(1, 7):
+            p = read_plane(case, f"z{k}", t)
+            uz = p.fields["UMean"][:, 2]
+            q = float(np.sum(uz * p.area))
+            a = float(np.sum(p.area))
+            assert q == pytest.approx(math.pi, rel=0.01)
+            fzz = s["F_zz_norm"][k] * math.pi  # back to rho V_b^2 units
+            assert fzz >= q**2 / a * (1 - 1e-9)
+            assert fzz == pytest.approx(float(np.sum(uz**2 * p.area)), rel=1e-6)
