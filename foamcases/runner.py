@@ -186,7 +186,8 @@ def run_solver(
                     break
                 if bar is not None and st.time is not None:
                     bar.n = round(min(st.time, end_t) - start_t, 10)
-                    bar.set_postfix_str(f"T={st.time / spec.t_scale:.4g} Co={st.co_max:.3g} "
+                    co = f"{st.co_max:.3g}" if st.co_max is not None else "-"
+                    bar.set_postfix_str(f"T={st.time / spec.t_scale:.4g} Co={co} "
                                         f"steps={st.steps}", refresh=False)
                     bar.update(0)
                 if proc.poll() is not None and not chunk:
