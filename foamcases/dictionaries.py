@@ -8,6 +8,8 @@ import math
 import shutil
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from .mesh import blockmesh_fields
 from .models import model as les_model
@@ -129,21 +131,36 @@ def line_dicts(spec: CaseSpec) -> str:
     return "\n".join(out)
 
 
-def inlet_u(spec: CaseSpec) -> str:
-    if spec.inlet_intensity > 0:
-        raise NotImplementedError(
-            "inlet_intensity > 0 (white-noise inlet) is not implemented yet; use 0 (the default, "
-            "which the thesis found to give the same results)"
-        )
-    lines = [
-        "type            cylindricalInletVelocity;",
-        "origin          (0 0 0);",
-        "axis            (0 0 1);",
-        "axialVelocity   constant 0;",
-        f"radialVelocity  constant {-spec.V_r_i:.10g};",
-        f"rpm             constant {spec.rpm:.10g};",
-        "value           uniform (0 0 0);",
-    ]
+def inlet_u(spec: CaseSpec, centres=None) -> str:
+    """The inlet's U entry: cylindricalInletVelocity, or with an inlet turbulence intensity
+    turbulentInlet around the same mean, given per face (its face centres from the mesh)."""
+    if spec.inlet_intensity > 0 and centres is not None:
+        phi = np.arctan2(centres[:, 1], centres[:, 0])
+        ref = np.column_stack([-spec.V_r_i * np.cos(phi) - spec.V_theta_i * np.sin(phi),
+                               -spec.V_r_i * np.sin(phi) + spec.V_theta_i * np.cos(phi),
+                               np.zeros_like(phi)])
+        vals = "\n".join(f"({a:.10g} {b:.10g} {c:.10g})" for a, b, c in ref)
+        i = spec.inlet_intensity
+        field = f"nonuniform List<vector>\n{len(ref)}\n(\n{vals}\n)"
+        lines = [
+            "// White noise of intensity I (rms of each component = I |U_i|) about the",
+            "// SPEC A.3 inlet velocity at each face centre.",
+            "type            turbulentInlet;",
+            f"fluctuationScale ({i:g} {i:g} {i:g});",
+            "alpha           0.1;",
+            f"referenceField  {field};",
+            f"value           {field};",
+        ]
+    else:
+        lines = [
+            "type            cylindricalInletVelocity;",
+            "origin          (0 0 0);",
+            "axis            (0 0 1);",
+            "axialVelocity   constant 0;",
+            f"radialVelocity  constant {-spec.V_r_i:.10g};",
+            f"rpm             constant {spec.rpm:.10g};",
+            "value           uniform (0 0 0);",
+        ]
     return "\n".join("        " + s for s in lines)
 
 
@@ -249,6 +266,15 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
         out = case_dir / rel
         out.write_text(render((TEMPLATES / rel).read_text(), values))
         out.chmod(0o755)
+    if spec.inlet_intensity > 0:
+        # turbulentInlet needs its mean per face: mesh now, then write U with the face centres.
+        from .polymesh import patch_face_centres
+        from .runner import _run_simple, require_openfoam
+
+        require_openfoam()
+        _run_simple(case_dir, "blockMesh", ["blockMesh"], lambda s: None)
+        values["inlet_U"] = inlet_u(spec, patch_face_centres(case_dir, "inlet"))
+        (case_dir / "0/U").write_text(render((TEMPLATES / "0/U").read_text(), values))
     (case_dir / "case.foam").write_text("")  # for ParaView and pyvista's OpenFOAM reader
     record = {
         "foamcases_version": __version__,

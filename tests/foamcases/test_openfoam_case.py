@@ -163,3 +163,27 @@ def test_runaway_courant_number_stops_with_reason_and_log(tmp_path):
     assert re.search(r"Courant number ran away|NaN|pisoFoam (stopped|exited)", msg)
     assert "log.pisoFoam" in msg and (case / "log.pisoFoam").exists()
     assert (case / "constant/polyMesh/faces").exists()  # nothing written is removed
+
+
+def test_inlet_turbulence_intensity_is_white_noise_about_the_mean(tmp_path):
+    # Intensity I: each component fluctuates with rms I |U_i| about the SPEC A.3 inlet
+    # velocity; the volume flux keeps its mean.
+    intensity = 0.1
+    spec = CaseSpec(**SHORT, opening=1.0, model="OEM", inlet_intensity=intensity)
+    case = write_case(spec, tmp_path / "c")
+    run_case(case, progress=False, log_fn=lambda s: None)
+    reader = _reader(case)
+    reader.set_active_time_value(reader.time_values[-1])
+    inlet = reader.read()["boundary"]["inlet"]
+    u = np.asarray(inlet.cell_data["U"])
+    c = np.asarray(inlet.cell_centers().points)
+    phi = np.arctan2(c[:, 1], c[:, 0])
+    mean = np.column_stack([-spec.V_r_i * np.cos(phi) - spec.V_theta_i * np.sin(phi),
+                            -spec.V_r_i * np.sin(phi) + spec.V_theta_i * np.cos(phi),
+                            np.zeros_like(phi)])
+    rms = (u - mean).std(axis=0)
+    target = intensity * math.hypot(spec.V_r_i, spec.V_theta_i)
+    assert rms == pytest.approx([target] * 3, rel=0.25)
+    q = -_flux(case, "inlet")
+    assert q.std() > 1e-4  # it does fluctuate
+    assert q.mean() == pytest.approx(math.pi, rel=0.01)
