@@ -23,7 +23,7 @@ setup: openfoam venv models
 openfoam: /usr/bin/pisoFoam
 /usr/bin/pisoFoam:
 	$(SUDO) apt-get update
-	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends openfoam openmpi-bin
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends openfoam openmpi-bin g++ make dpkg-dev
 
 venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml

@@ -341,6 +341,8 @@ def _ensure_deb_src(log: Log) -> None:
     uri, suite, comp = _apt_archive_of_openfoam()
     entries = _apt_source_entries()
     if any(t == "deb-src" and uri in u and suite in s for t, u, s, _ in entries):
+        # The entry exists; its index may never have been fetched.
+        _apt_update(log)
         return
     signed_by = next((sb for t, u, s, sb in entries if t == "deb" and uri in u and sb), "")
     opts = f"[signed-by={signed_by}] " if signed_by else ""
@@ -367,6 +369,10 @@ def _ensure_deb_src(log: Log) -> None:
             raise BuildError(f"the OpenFOAM sources need a deb-src entry; {hint}") from exc
         if res.returncode != 0:
             raise BuildError(f"the OpenFOAM sources need a deb-src entry; {hint}")
+    _apt_update(log)
+
+
+def _apt_update(log: Log) -> None:
     log("apt-get update")
     res = _run(_privileged(["apt-get", "update"]), timeout=1800)
     if res.returncode != 0:
@@ -391,10 +397,22 @@ def _fetch_source(dest: Path, source_version: str, log: Log) -> None:
             _ensure_deb_src(log)
             res = _run(cmd, cwd=work, timeout=3600)
         if res.returncode != 0:
-            raise BuildError(f"'{' '.join(cmd)}' failed:\n{_tail(res.stdout)}")
+            # The archive may have moved on to another Debian revision of the same upstream
+            # release; that source fits the installed libraries as well.
+            unpinned = ["apt-get", "source", "-q", "openfoam"]
+            log(f"{' '.join(cmd)} failed; trying {' '.join(unpinned)}")
+            retry = _run(unpinned, cwd=work, timeout=3600)
+            if retry.returncode != 0:
+                raise BuildError(f"'{' '.join(cmd)}' failed:\n{_tail(res.stdout)}")
         trees = [p for p in work.iterdir() if p.is_dir() and (p / "wmake").is_dir()]
         if len(trees) != 1:
             raise BuildError(f"apt-get source gave no OpenFOAM tree in {work}")
+        upstream = source_version.split(":")[-1].rsplit("-", 1)[0]
+        if trees[0].name != f"openfoam-{upstream}":
+            raise BuildError(
+                f"apt-get source gave {trees[0].name}, but the installed package is "
+                f"openfoam {source_version}: the sources would not match the libraries"
+            )
         shutil.rmtree(dest, ignore_errors=True)
         trees[0].rename(dest)
     finally:

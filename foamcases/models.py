@@ -37,7 +37,9 @@ MODELS: dict[str, LESModel] = {
     "DOEM": LESModel(
         "DOEM",
         "dynamicGlobalKEqn",
-        "dynamicGlobalKEqnCoeffs\n{\n    filter          simple;\n}",
+        "dynamicGlobalKEqnCoeffs\n{\n    filter          simple;\n    filterRatio     2;\n"
+        "    Ck              0.094;  // start and fallback only\n"
+        "    Ce              1.048;  // start and fallback only\n    writeFields     true;\n}",
         True,
         True,
         "DOEM: dynamic one-equation model, coefficients averaged over the whole domain "
@@ -47,7 +49,7 @@ MODELS: dict[str, LESModel] = {
         "MSM",
         "mixedScale",
         "mixedScaleCoeffs\n{\n    Cm              0.06;\n    alpha           0.5;\n"
-        "    filter          simple;\n}",
+        "    filter          simple;\n    writeFields     true;  // k_t, as the field k\n}",
         True,
         True,
         "MSM: mixed-scale model (Sagaut; Lenormand, Sagaut & Ta Phuoc 2000), "

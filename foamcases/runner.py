@@ -252,7 +252,8 @@ def run_case(
     if spec.np > 1:
         _run_simple(case, "reconstructPar", ["reconstructPar", "-newTimes"], log_fn)
     info = {
-        "status": "finished" if res.ended and res.end_time >= spec.end_time * (1 - 1e-6)
+        # pisoFoam stops within half a step of endTime.
+        "status": "finished" if res.ended and res.end_time >= spec.end_time - spec.dt_initial
         else "stopped",
         "cells": cells,
         "ranks": spec.np,

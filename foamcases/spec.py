@@ -22,7 +22,7 @@ MONITOR_OVER_R = (0.27, 0.0, 0.55)
 
 
 # Peak speed in the domain over the exhaust pipe's bulk speed (see CaseSpec.dt_initial).
-U_PEAK_FACTOR = 2.0
+U_PEAK_FACTOR = 2.2
 
 
 class SpecError(ValueError):
@@ -267,11 +267,14 @@ class CaseSpec:
         """Start (or fixed) time step: max_co at the peak speed over the smallest cell.
 
         The peak speed is taken as twice the exhaust pipe's bulk speed (the vena contracta at
-        the head and the swirl; measured: max Co 1.5 at dt = 0.013 on tiny, i.e. 1.9x)."""
+        the head and the swirl; measured on tiny: max Co 1.5 at dt = 0.013, and peaks of 1.07
+        for a target of 0.8 with 2.0x, so 2.2x)."""
         if self.dt is not None:
             return self.dt
         u_max = U_PEAK_FACTOR * self.bulk_velocity * (self.R / self.R_e) ** 2
-        return self.max_co * self.delta_min / u_max
+        dt = self.max_co * self.delta_min / u_max
+        # A whole number of steps per write interval: writes and endTime land on steps.
+        return self.write_interval / math.ceil(self.write_interval / dt)
 
     @property
     def steps_estimate(self) -> int:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import pyvista as pv
 
+from foamcases.build import build_models
 from foamcases.dictionaries import write_case
 from foamcases.runner import RunError, run_case
 from foamcases.spec import PLANES_Z_OVER_R, CaseSpec
@@ -24,11 +25,14 @@ CASES = {
     "open100_LDOEM_np2": {"opening": 1.0, "model": "LDOEM", "np": 2},
     "open50_OEM": {"opening": 0.5, "model": "OEM"},
     "open50_LDOEM": {"opening": 0.5, "model": "LDOEM"},
+    "open100_DOEM": {"opening": 1.0, "model": "DOEM"},
+    "open50_MSM": {"opening": 0.5, "model": "MSM"},
 }
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> dict[str, tuple[CaseSpec, Path, dict]]:
+    build_models(log=lambda s: None)  # DOEM and MSM are the project's own library
     root = tmp_path_factory.mktemp("cases")
     out = {}
     for name, kw in CASES.items():
@@ -187,3 +191,30 @@ def test_inlet_turbulence_intensity_is_white_noise_about_the_mean(tmp_path):
     q = -_flux(case, "inlet")
     assert q.std() > 1e-4  # it does fluctuate
     assert q.mean() == pytest.approx(math.pi, rel=0.01)
+
+
+def test_doem_coefficient_is_one_value_and_ldoem_varies(runs):
+    # DOEM averages over the whole domain: one Ck per step, the same in every cell;
+    # v1912's dynamicKEqn (LDOEM) is local. nut = Ck sqrt(k) Delta for both.
+    for name, uniform in (("open100_DOEM", True), ("open50_LDOEM", False)):
+        spec, case, _ = runs[name]
+        reader = _reader(case)
+        reader.set_active_time_value(reader.time_values[-1])
+        mesh = reader.read()["internalMesh"]
+        k = np.asarray(mesh.cell_data["k"])
+        nut = np.asarray(mesh.cell_data["nut"])
+        delta = np.cbrt(np.asarray(mesh.compute_cell_sizes().cell_data["Volume"]))
+        live = k > 1e-8
+        ck = nut[live] / (np.sqrt(k[live]) * delta[live])
+        if uniform:
+            # This early in the run the flow has not developed and DOEM's least-squares Ck is
+            # clipped at 0 (on a developed field it is about 0.003-0.006 here); the value
+            # against an independent recomputation is tested in test_lesmodels.py.
+            written = np.asarray(mesh.cell_data["Ck"])
+            assert 0 <= written.mean() < 0.5
+            assert np.ptp(written) <= 1e-12 * max(written.mean(), 1e-300)
+            # Delta from pyvista's cell volumes, which differ from OpenFOAM's by round-off
+            # and face-warp terms on this mesh.
+            assert np.allclose(ck, written.mean(), rtol=1e-3, atol=1e-12)
+        else:
+            assert ck.std() / ck.mean() > 0.05

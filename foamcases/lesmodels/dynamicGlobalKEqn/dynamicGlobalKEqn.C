@@ -74,7 +74,8 @@ void dynamicGlobalKEqn<BasicTurbulenceModel>::updateCk
     const volVectorField& U = this->U_;
 
     // Germano identity: L = T - F(tau), deviatoric parts, with
-    // tau = -2 Ck Delta sqrt(k) D and T = -2 Ck (2 Delta) sqrt(KK + F(k)) F(D)
+    // tau = -2 Ck Delta sqrt(k) D and T = -2 Ck (r Delta) sqrt(KK + F(k)) F(D),
+    // r = filterRatio (test-filter width / grid width, 2 by default)
     const volSymmTensorField LL(dev(filter_(sqr(U)) - sqr(filter_(U))));
 
     const volSymmTensorField MM
@@ -82,7 +83,7 @@ void dynamicGlobalKEqn<BasicTurbulenceModel>::updateCk
         2.0*this->delta()
        *(
             filter_(sqrt(k_)*D)
-          - 2.0*sqrt(KK + filter_(k_))*filter_(D)
+          - filterRatio_*sqrt(KK + filter_(k_))*filter_(D)
         )
     );
 
@@ -113,11 +114,13 @@ void dynamicGlobalKEqn<BasicTurbulenceModel>::updateCe
     (
         this->nuEff()*(filter_(magSqr(D)) - magSqr(filter_(D)))
     );
-    const scalar den = domainMean(pow(KK, 1.5)/(2.0*this->delta()));
+    const scalar den = domainMean(pow(KK, 1.5)/(filterRatio_*this->delta()));
 
-    if (den > VSMALL)
+    // num >= 0 for a filter with positive weights; num = 0 (no resolved
+    // strain) or den = 0 carries no information: keep the previous value.
+    if (num > 0 && den > VSMALL)
     {
-        this->Ce_.value() = max(num/den, scalar(0));
+        this->Ce_.value() = num/den;
     }
 
     CeField_ == this->Ce_;
@@ -160,6 +163,19 @@ tmp<fvScalarMatrix> dynamicGlobalKEqn<BasicTurbulenceModel>::kSource() const
             dimVolume*this->rho_.dimensions()*k_.dimensions()/dimTime
         )
     );
+}
+
+
+template<class BasicTurbulenceModel>
+void dynamicGlobalKEqn<BasicTurbulenceModel>::checkFilterRatio() const
+{
+    if (filterRatio_ <= 1)
+    {
+        FatalIOErrorInFunction(this->coeffDict())
+            << "filterRatio = " << filterRatio_
+            << ": the test filter must be wider than the grid filter"
+            << exit(FatalIOError);
+    }
 }
 
 
@@ -223,6 +239,15 @@ dynamicGlobalKEqn<BasicTurbulenceModel>::dynamicGlobalKEqn
         )
     ),
 
+    filterRatio_
+    (
+        this->coeffDict_.template lookupOrAddDefault<scalar>
+        (
+            "filterRatio",
+            2.0
+        )
+    ),
+
     filterPtr_(LESfilter::New(this->mesh_, this->coeffDict())),
     filter_(filterPtr_()),
 
@@ -264,6 +289,7 @@ dynamicGlobalKEqn<BasicTurbulenceModel>::dynamicGlobalKEqn
     )
 {
     bound(k_, this->kMin_);
+    checkFilterRatio();
     setWriteOption();
 
     if (type == typeName)
@@ -285,6 +311,8 @@ bool dynamicGlobalKEqn<BasicTurbulenceModel>::read()
     if (LESeddyViscosity<BasicTurbulenceModel>::read())
     {
         this->Ce_ = Ce0;
+        this->coeffDict().readIfPresent("filterRatio", filterRatio_);
+        checkFilterRatio();
         filter_.read(this->coeffDict());
         writeFields_ =
             this->coeffDict().template getOrDefault<Switch>

@@ -36,11 +36,12 @@ Description
             = 2 nut (grad(U) && D) - Ce sqrt(k) k / Delta
         nut = Ck sqrt(k) Delta,   D = dev(symm(grad(U)))
 
-    Ck from the Germano identity with the test filter F (simpleFilter: width
-    about 2 Delta) and a least-squares fit over the whole domain:
+    Ck from the Germano identity with the test filter F of width r Delta
+    (r = filterRatio, 2 by default) and a least-squares fit over the whole
+    domain:
         L  = dev(F(U U) - F(U) F(U))
         KK = max(0.5 (F(|U|^2) - |F(U)|^2), SMALL)    (resolved test-scale k)
-        M  = 2 Delta (F(sqrt(k) D) - 2 sqrt(KK + F(k)) F(D))
+        M  = 2 Delta (F(sqrt(k) D) - r sqrt(KK + F(k)) F(D))
         Ck = max(<L && M>/<M && M>, 0)
     <x> = gSum(V x)/gSum(V), the volume-weighted mean over all cells (and all
     processors), so Ck is one number per time step. With this sign of M
@@ -49,11 +50,12 @@ Description
 
     Ce from the dissipation of the test-scale energy (as dynamicKEqn's local
     formula), averaged the same way:
-        Ce = max(<nuEff (F(|D|^2) - |F(D)|^2)> / <KK^1.5/(2 Delta)>, 0)
+        Ce = max(<nuEff (F(|D|^2) - |F(D)|^2)> / <KK^1.5/(r Delta)>, 0)
 
-    Guards: a zero denominator (no resolved test-scale motion, e.g. fluid at
-    rest) keeps the previous value (initially the dictionary Ck, Ce); negative
-    least-squares values are clipped to 0 (no backscatter).
+    Guards: a zero denominator of Ck, or a zero numerator or denominator of
+    Ce (no resolved test-scale motion, e.g. fluid at rest or plug flow), keeps
+    the previous value (initially the dictionary Ck, Ce); a negative
+    least-squares Ck is clipped to 0 (no backscatter).
 
     Ck is computed from the velocity and the new k at the end of correct(),
     so the written Ck is reproducible from the written U and k.
@@ -61,6 +63,7 @@ Description
     Coefficients (dynamicGlobalKEqnCoeffs):
     \verbatim
         filter      simple;  // test filter (LESfilter), required
+        filterRatio 2;       // test-filter width / Delta
         Ck          0.094;   // initial / fallback value
         Ce          1.048;   // initial / fallback value
         writeFields false;   // write volScalarFields Ck and Ce
@@ -112,6 +115,9 @@ protected:
         //- Current global coefficient (Ce lives in LESeddyViscosity::Ce_)
         dimensionedScalar Ck_;
 
+        //- Test-filter width / grid-filter width assumed in the identity
+        scalar filterRatio_;
+
         autoPtr<LESfilter> filterPtr_;
         LESfilter& filter_;
 
@@ -141,6 +147,8 @@ protected:
         virtual void correctNut();
 
         virtual tmp<fvScalarMatrix> kSource() const;
+
+        void checkFilterRatio() const;
 
         void setWriteOption();
 

@@ -159,7 +159,9 @@ mixedScale<BasicTurbulenceModel>::mixedScale
     (
         IOobject
         (
-            IOobject::groupName("kt", this->alphaRhoPhi_.group()),
+            // Registered as "k": what k() returns, so that function objects and
+            // post-processing find the sub-grid energy estimate under the usual name
+            IOobject::groupName("k", this->alphaRhoPhi_.group()),
             this->runTime_.timeName(),
             this->mesh_,
             IOobject::NO_READ,

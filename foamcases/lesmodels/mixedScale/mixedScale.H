@@ -49,15 +49,16 @@ Description
     \endverbatim
 
     k() returns kt: the energy of the smallest resolved scales stands in for
-    the sub-grid energy (scale-similarity assumption). epsilon() is the
-    LESeddyViscosity one, Ce kt^1.5/Delta.
+    the sub-grid energy (scale-similarity assumption). The field is registered
+    (and written, with writeFields) under the name k; no k file is read.
+    epsilon() is the LESeddyViscosity one, Ce kt^1.5/Delta.
 
     Coefficients (mixedScaleCoeffs) and defaults:
     \verbatim
         Cm          0.06;    // literature value for alpha = 1/2
         alpha       0.5;     // in [0, 1]
         filter      simple;  // test filter
-        writeFields false;   // write the volScalarField kt
+        writeFields false;   // write kt (as the volScalarField k)
     \endverbatim
 
 SourceFiles
