@@ -63,6 +63,9 @@ def main() -> None:
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--steps", type=int, default=40)
     ap.add_argument("--model", default="LDOEM")
+    ap.add_argument("--models", default="OEM,LDOEM,DOEM,MSM",
+                    help="models compared on --models-preset (empty: skip)")
+    ap.add_argument("--models-preset", default="coarse")
     a = ap.parse_args()
     rows = []
     work = Path(tempfile.mkdtemp(prefix="foamcost"))
@@ -117,6 +120,16 @@ def main() -> None:
     lines += ["", "Speed-up on 2 ranks (wall time per step, serial / parallel): " + ", ".join(
         f"{p} {serial[p]['wall_s_per_step'] / par[p]['wall_s_per_step']:.2f}x"
         for p in serial if p in par) + "."]
+    if a.models:
+        from foamcases.build import build_models
+
+        build_models(log=lambda s: None)
+        mrows = [measure(a.models_preset, 1, a.steps, m, work) for m in a.models.split(",")]
+        ref = next((r for r in mrows if r["model"] == "OEM"), mrows[0])
+        lines += ["", f"## LES models on the {a.models_preset} preset, serial", "",
+                  "| model | s/step | relative to OEM |", "|---|---:|---:|"]
+        lines += [f"| {r['model']} | {r['s_per_step']:.4g} | "
+                  f"{r['s_per_step'] / ref['s_per_step']:.2f} |" for r in mrows]
     (RESULTS / "foamcases_cost.md").write_text("\n".join(lines) + "\n")
     shutil.rmtree(work, ignore_errors=True)
     print("\n".join(lines))
