@@ -84,7 +84,8 @@ def _mesh_cells(case: Path) -> int | None:
 def cmd_info(a: argparse.Namespace) -> int:
     case = Path(a.case_dir)
     spec, record = read_case(case)
-    d = spec.derived()
+    # The numbers the case was written with (a later version may derive them differently).
+    d = record.get("derived") or spec.derived()
     if a.json:
         out = {"spec": spec.to_dict(), "derived": d, "mesh_cells": _mesh_cells(case),
                "latest_time": latest_time(case)}

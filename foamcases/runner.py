@@ -113,6 +113,7 @@ class SolverResult:
     co_max_seen: float
     ended: bool
     log: Path
+    dt: float
 
 
 def _kill(proc: subprocess.Popen) -> None:
@@ -210,7 +211,8 @@ def run_solver(
     if failure is not None:
         raise RunError(failure[0], log, failure[1])
     cpu = (st.execution_s or 0.0) * spec.np
-    return SolverResult(st.steps, st.time or start_t, wall, cpu, st.co_max_seen, st.ended, log)
+    return SolverResult(st.steps, st.time or start_t, wall, cpu, st.co_max_seen, st.ended, log,
+                        st.dt or spec.dt_initial)
 
 
 def check_mesh(case: Path, log_fn: Callable[[str], None]) -> int:
@@ -253,7 +255,7 @@ def run_case(
         _run_simple(case, "reconstructPar", ["reconstructPar", "-newTimes"], log_fn)
     info = {
         # pisoFoam stops within half a step of endTime.
-        "status": "finished" if res.ended and res.end_time >= spec.end_time - spec.dt_initial
+        "status": "finished" if res.ended and res.end_time >= spec.end_time - 1.01 * res.dt
         else "stopped",
         "cells": cells,
         "ranks": spec.np,
@@ -263,7 +265,7 @@ def run_case(
         "cpu_s": round(res.cpu_s, 3),
         "total_wall_s": round(time.monotonic() - t_start, 3),
         "co_max_seen": res.co_max_seen,
-        "dt": spec.dt_initial,
+        "dt": res.dt,
         "log": res.log.name,
     }
     history = []

@@ -28,7 +28,7 @@ _W_C = (0.0, 1.0 / 3.0, 3.0 / 4.0)
 
 def rk3_williamson(state: Sequence[Array], t: float, dt: float, rhs: Rhs) -> list[Array]:
     """One step of Williamson's 2N-storage RK3; returns the new state (inputs untouched)."""
-    y = [np.array(s, dtype=float, copy=True) for s in state]
+    y = [np.array(s, dtype=np.result_type(s, 1.0), copy=True) for s in state]
     k = [np.zeros_like(s) for s in y]
     for a, b, c in zip(_W_A, _W_B, _W_C, strict=True):
         f = rhs(t + c * dt, y)
@@ -41,7 +41,7 @@ def rk3_williamson(state: Sequence[Array], t: float, dt: float, rhs: Rhs) -> lis
 
 def rk3_ssp(state: Sequence[Array], t: float, dt: float, rhs: Rhs) -> list[Array]:
     """Shu-Osher strong-stability-preserving RK3 (for comparison and tests)."""
-    y0 = [np.asarray(s, dtype=float) for s in state]
+    y0 = [np.asarray(s, dtype=np.result_type(s, 1.0)) for s in state]
     f = rhs(t, y0)
     y1 = [a + dt * b for a, b in zip(y0, f, strict=True)]
     f = rhs(t + dt, y1)

@@ -17,6 +17,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .filters import high_order_filter
 from .kernels import get_kernel, stencil
 
 Array = NDArray[np.float64]
@@ -304,16 +305,29 @@ def node_positions(shape: tuple[int, ...], h: float) -> Array:
 
 
 def remesh(
-    x: Array, m: Array, u: Array, shape: tuple[int, ...], h: float, backend: str = "numba"
+    x: Array,
+    m: Array,
+    u: Array,
+    shape: tuple[int, ...],
+    h: float,
+    backend: str = "numba",
+    filter_strength: float = 0.0,
+    filter_order: int = 6,
 ) -> tuple[Array, Array, Array]:
     """New particles at every mesh node from the M'4 mass and impulse of the old ones.
 
     Mass and momentum are conserved exactly (M'4's zeroth and first moments). Every node gets
     a particle: in the weakly compressible flows here the mesh mass is positive everywhere.
-    Returns (x, m, u) of the new particles.
+    ``filter_strength`` > 0 filters the remeshed mass and impulse (hrsph_ref.filters: the
+    odd-even mode loses that fraction; conservative). Returns (x, m, u) of the new particles.
     """
     q = np.concatenate([m[None, :], m[None, :] * u])
-    mesh = p2m(x, q, shape, h, "m4", backend).reshape(q.shape[0], -1)
+    mesh = p2m(x, q, shape, h, "m4", backend)
+    if filter_strength > 0.0:
+        # sigma / d per axis: the mode that is odd-even along every axis loses sigma.
+        mesh = high_order_filter(mesh, filter_strength / len(shape), filter_order,
+                                 axes=tuple(range(1, mesh.ndim)))
+    mesh = mesh.reshape(q.shape[0], -1)
     m_new = mesh[0]
     u_new = mesh[1:] / m_new
     return node_positions(shape, h), m_new, u_new

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field
 
 from .equations import MODELS, SMAGORINSKY_CS, check_model
+from .filters import check_order
 from .integrators import get_integrator
 from .interpolation import check_backend
 from .kernels import get_kernel
@@ -142,6 +143,11 @@ class SolverParams:
         None, "also remesh when the accumulated strain sum(dt |grad u|) since the last remesh "
         "passes this threshold, in (0, 1]"
     )
+    filter: float = _opt(
+        1.0, "strength in [0, 1] of the conservative 6th-order filter of the remeshed mass and "
+        "impulse (0: SPEC B.3 exactly; see hrsph_ref/filters.py)"
+    )
+    filter_order: int = _opt(6, "order of that filter: 4 or 6")
     kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2 (remeshing: m4)")
     integrator: str = _opt("rk3", "time integrator: rk3 (Williamson low-storage), rk3-ssp")
     backend: str = _opt("numba", "interpolation implementation: numba (fast), numpy (reference)")
@@ -164,6 +170,9 @@ class SolverParams:
             )
         if self.remesh_distortion is not None:
             check_range("remesh_distortion", self.remesh_distortion, 0.0, 1.0)
+        if not 0.0 <= _finite("filter", self.filter) <= 1.0:
+            raise ValueError(f"filter = {self.filter!r} is out of range: allowed [0, 1]")
+        check_order(self.filter_order)
         get_kernel(self.kernel)
         get_integrator(self.integrator)
         check_backend(self.backend)

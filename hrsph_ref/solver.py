@@ -26,7 +26,7 @@ from . import timestep as ts
 from .cases.base import Case, Snapshot
 from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
 from .integrators import get_integrator
-from .interpolation import m2p, p2m, remesh
+from .interpolation import m2p, node_positions, p2m, remesh
 from .params import Physics, SolverParams
 
 Array = NDArray[np.float64]
@@ -90,12 +90,14 @@ def stage_rhs(
             mesh = p2m(x, q, shape, h, sp.kernel, sp.backend)
         mass = mesh[0]
         mmin = float(mass.min())
-        if not mmin > 0.0:  # also catches NaN
-            raise Instability(f"density went negative or NaN on the mesh (min mass {mmin:.3g})")
+        if not math.isfinite(mmin):
+            raise Instability("NaN or infinite mass on the mesh")
+        if mmin <= 0.0:
+            raise Instability(f"density went negative on the mesh (min mass {mmin:.3g})")
         rho = mass / cell
         a, nu_t_max = acceleration(
             rho, mesh[1:] / mass, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
-            sp.model, sp.cs,
+            sp.model, sp.cs, sp.backend,
         )
         info["nu_t_max"] = max(info.get("nu_t_max", 0.0), nu_t_max)
         if identity:
@@ -155,7 +157,7 @@ def advance(state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: flo
     )
     m = state.m
     if due:
-        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend)
+        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter, sp.filter_order)
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
         strain, since = 0.0, 0
@@ -179,6 +181,7 @@ class Run:
     wall_before: float = 0.0  # wall seconds of earlier (resumed) invocations
     steps_before: int = 0
     last_checkpoint_t: float | None = None
+    remeshes: int = 0
 
     def record(self, row: dict[str, Any]) -> None:
         n = len(next(iter(self.history.values()), []))
@@ -224,6 +227,7 @@ def _checkpoint(out: Path, case: Case, cp: Any, sp: SolverParams, state: State, 
         "since_remesh": state.since_remesh,
         "wall_seconds": wall,
         "binding": dict(run.binding),
+        "remeshes": run.remeshes,
     }
     output.save_checkpoint(out / output.CHECKPOINT, arrays, meta)
     run.last_checkpoint_t = state.t
@@ -248,7 +252,8 @@ def _resume(out: Path, case: Case, cp: Any, sp: SolverParams) -> tuple[State, Ru
                   meta["strain"], meta["since_remesh"])
     history = {k.split("/", 1)[1]: list(v.tolist()) for k, v in arrays.items()
                if k.startswith("history/")}
-    run = Run(history, Counter(meta["binding"]), meta["wall_seconds"], meta["step"], meta["t"])
+    run = Run(history, Counter(meta["binding"]), meta["wall_seconds"], meta["step"], meta["t"],
+              meta["remeshes"])
     return state, run
 
 
@@ -286,7 +291,9 @@ def run(
         state, rn = _resume(out, case, cp, sp)
     else:
         x, u, m = case.initial(cp, phys)
-        state, rn = State(0.0, 0, x, u, m), Run()
+        # A case may start its particles off the nodes: then they are not "just remeshed".
+        off = not np.allclose(x, node_positions(phys.shape, phys.h), rtol=0, atol=1e-9 * phys.h)
+        state, rn = State(0.0, 0, x, u, m, since_remesh=int(off)), Run()
     check_forced_dt(phys, sp, state)
     out.mkdir(parents=True, exist_ok=True)
     if not resume:
@@ -300,6 +307,7 @@ def run(
                bar_format="{desc}{percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} "
                "[{elapsed}<{remaining}{postfix}]", desc=case.name + " ")
     step0 = state.step
+    next_ckpt_t = (math.floor(state.t / (0.1 * t_end) + 1e-9) + 1) * 0.1 * t_end
     try:
         while state.t < t_end * (1.0 - 1e-12):
             dt, name, gnorm = choose_dt(state, phys, sp, t_end)
@@ -307,16 +315,21 @@ def run(
                 raise Instability(f"time step collapsed to {dt:.3g} (binding: {name} limit)")
             state = advance(state, phys, sp, dt, gnorm)
             rn.binding[name] += 1
+            rn.remeshes += state.since_remesh == 0
             rn.record(_row(case, cp, phys, sp, state, dt, name))
             bar.update(dt)
             if (state.step - step0) % 20 == 0:
                 el = time.perf_counter() - start
                 bar.set_postfix_str(f"{(state.step - step0) / el:.0f} steps/s, dt={dt:.3g}",
                                     refresh=False)
-            if time.perf_counter() - last_ckpt > sp.checkpoint_every:
+            # Checkpoints every tenth of the run in simulated time and every
+            # checkpoint_every wall seconds, so an unstable run keeps a recent good state.
+            if (time.perf_counter() - last_ckpt > sp.checkpoint_every
+                    or state.t >= next_ckpt_t):
                 _checkpoint(out, case, cp, sp, state, rn,
                             rn.wall_before + time.perf_counter() - start)
                 last_ckpt = time.perf_counter()
+                next_ckpt_t = (math.floor(state.t / (0.1 * t_end) + 1e-9) + 1) * 0.1 * t_end
     except Instability as err:
         status, reason = "unstable", err.reason
     except KeyboardInterrupt:
@@ -350,6 +363,7 @@ def run(
         "binding_counts": dict(rn.binding),
         "dt_min": float(np.nanmin(cols["dt"])) if state.step else None,
         "dt_max": float(np.nanmax(cols["dt"])) if state.step else None,
+        "remeshes": rn.remeshes,
         "mass_relative_change": float(abs(cols["mass"][-1] / cols["mass"][0] - 1.0)),
         "last_checkpoint_t": rn.last_checkpoint_t,
     }

@@ -29,8 +29,9 @@ def max_acoustic_number(dim: int) -> float:
 
 def max_viscous_number(dim: int) -> float:
     """Largest stable nu dt / h^2: Gershgorin bounds the eigenvalues of
-    lap u + (1/3) grad div u (compact and mixed stencils) by (4 d + 2) nu / h^2, and RK3 is
-    stable on the negative real axis down to -2.51."""
+    lap u + (1/3) grad div u (compact stencils along an axis, central products across) by
+    about (4 d + 3/2) nu / h^2; (4 d + 2) keeps a margin. RK3 is stable on the negative real
+    axis down to -2.51."""
     return RK3_REAL_LIMIT / (4.0 * dim + 2.0)
 
 
