@@ -50,8 +50,12 @@ lint: venv
 test: setup lint
 	$(VPY) -m pytest -q -ra
 
+# Benchmarks: each writes its tables and figures into benchmarks/results/ (see README).
 bench: setup
 	$(VPY) benchmarks/foamcases_cost.py
+	$(VPY) benchmarks/analysis_report_speed.py
+	$(VPY) benchmarks/lesmodels_bench.py
+	$(VPY) benchmarks/hrsph_speed_error.py
 
 clean-demo:
 	rm -rf $(DEMO_DIR)

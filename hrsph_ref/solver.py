@@ -66,9 +66,7 @@ def mesh_fields(state: State, phys: Physics, sp: SolverParams) -> tuple[Array, A
     return mesh[0], mesh[1:] / mesh[0]
 
 
-def stage_rhs(
-    phys: Physics, sp: SolverParams, m: Array, info: dict[str, float], on_nodes: bool = False
-):
+def stage_rhs(phys: Physics, sp: SolverParams, m: Array, on_nodes: bool = False):
     """The right-hand side d(x, u)/dt of the integrator for particles of masses m.
 
     ``on_nodes``: the first call is at the start of the step and the particles sit on the
@@ -95,11 +93,11 @@ def stage_rhs(
         if mmin <= 0.0:
             raise Instability(f"density went negative on the mesh (min mass {mmin:.3g})")
         rho = mass / cell
-        a, nu_t_max = acceleration(
+        # (the largest nu_t is not needed here: step_limits computes it for the time step)
+        a, _ = acceleration(
             rho, mesh[1:] / mass, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
             sp.model, sp.cs, sp.backend,
         )
-        info["nu_t_max"] = max(info.get("nu_t_max", 0.0), nu_t_max)
         if identity:
             return [u, a.reshape(dim, -1)]
         return [u, m2p(x, a, h, sp.kernel, sp.backend)]
@@ -122,9 +120,7 @@ def step_limits(
     return safe, stable, gnorm
 
 
-def choose_dt(
-    state: State, phys: Physics, sp: SolverParams, t_end: float
-) -> tuple[float, str, float]:
+def choose_dt(state: State, phys: Physics, sp: SolverParams) -> tuple[float, str, float]:
     """(dt, binding limit, ||grad u||). A forced dt above a stable limit stops the run."""
     safe, stable, gnorm = step_limits(state, phys, sp)
     if not math.isfinite(gnorm):
@@ -139,13 +135,19 @@ def choose_dt(
         dt, name = sp.dt, "forced"
     else:
         dt, name = ts.binding(safe)
-    return min(dt, t_end - state.t), name, gnorm
+    return dt, name, gnorm
 
 
-def advance(state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: float) -> State:
-    """One time step of the integrator, then remeshing if it is due."""
-    info: dict[str, float] = {}
-    rhs = stage_rhs(phys, sp, state.m, info, on_nodes=state.since_remesh == 0)
+def advance(
+    state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: float,
+    filter_scale: float = 1.0,
+) -> State:
+    """One time step of the integrator, then remeshing if it is due.
+
+    ``filter_scale`` < 1 for a step shortened to land on the end time: the filter acts per
+    remesh, so a short step gets a proportionally weaker one (else -dE/dt spikes there).
+    """
+    rhs = stage_rhs(phys, sp, state.m, on_nodes=state.since_remesh == 0)
     with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
         x, u = get_integrator(sp.integrator)([state.x, state.u], state.t, dt, rhs)
     if not (np.isfinite(x).all() and np.isfinite(u).all()):
@@ -157,7 +159,8 @@ def advance(state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: flo
     )
     m = state.m
     if due:
-        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter, sp.filter_order)
+        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter * filter_scale,
+                         sp.filter_order)
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
         strain, since = 0.0, 0
@@ -308,16 +311,27 @@ def run(
                "[{elapsed}<{remaining}{postfix}]", desc=case.name + " ")
     step0 = state.step
     next_ckpt_t = (math.floor(state.t / (0.1 * t_end) + 1e-9) + 1) * 0.1 * t_end
+    e_min = float(np.nanmin(rn.history["kinetic_energy"]))  # running minimum
     try:
         while state.t < t_end * (1.0 - 1e-12):
-            dt, name, gnorm = choose_dt(state, phys, sp, t_end)
-            if dt < 1e-9 * t_end and state.t + dt < t_end * (1.0 - 1e-12):
-                raise Instability(f"time step collapsed to {dt:.3g} (binding: {name} limit)")
-            state = advance(state, phys, sp, dt, gnorm)
+            dt_full, name, gnorm = choose_dt(state, phys, sp)
+            if dt_full < 1e-9 * t_end:
+                raise Instability(f"time step collapsed to {dt_full:.3g} (binding: {name} limit)")
+            dt = min(dt_full, t_end - state.t)
+            state = advance(state, phys, sp, dt, gnorm, filter_scale=dt / dt_full)
             rn.binding[name] += 1
             rn.remeshes += state.since_remesh == 0
-            rn.record(_row(case, cp, phys, sp, state, dt, name))
+            row = _row(case, cp, phys, sp, state, dt, name)
+            rn.record(row)
             bar.update(dt)
+            if case.energy_rise_limit is not None:
+                if row["kinetic_energy"] > e_min * (1.0 + case.energy_rise_limit):
+                    raise Instability(
+                        f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
+                        f"minimum so far, in a flow without an energy source (allowed "
+                        f"{1 + case.energy_rise_limit:g})"
+                    )
+                e_min = min(e_min, row["kinetic_energy"])
             if (state.step - step0) % 20 == 0:
                 el = time.perf_counter() - start
                 bar.set_postfix_str(f"{(state.step - step0) / el:.0f} steps/s, dt={dt:.3g}",

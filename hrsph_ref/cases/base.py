@@ -43,3 +43,7 @@ class Case:
     measures: Callable[[Any, Physics, dict[str, Array]], dict[str, Any]]
     # Case-specific CSV files and figures; returns the file names written.
     write: Callable[[Any, Physics, dict[str, Array], Snapshot, Path], list[str]]
+    # For flows without an energy source: the largest allowed rise of the kinetic energy
+    # above its running minimum, as a fraction. A larger rise is an instability that has not
+    # (yet) produced a NaN or a negative density. None: no check.
+    energy_rise_limit: float | None = None

@@ -113,4 +113,6 @@ CASE = Case(
     record=record,
     measures=measures,
     write=write,
+    # Kinetic energy only decays here; its exchange with acoustic waves is well below 1 %.
+    energy_rise_limit=0.02,
 )

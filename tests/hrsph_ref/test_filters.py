@@ -1,0 +1,42 @@
+"""The conservative high-order filter: its transfer function and conservation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hrsph_ref.filters import high_order_filter
+from hrsph_ref.interpolation import node_positions, remesh
+
+
+@pytest.mark.parametrize("order", [4, 6])
+def test_transfer_function(order):
+    n, sigma = 32, 0.4
+    i = np.arange(n)
+    for k in (1, 5, 12, 16):
+        f = np.cos(2 * math.pi * k * i / n)
+        factor = 1 - sigma * math.sin(math.pi * k / n) ** order  # (2 sin(kh/2))^q / 2^q
+        np.testing.assert_allclose(high_order_filter(f, sigma, order), factor * f, atol=1e-13)
+    # The odd-even mode loses exactly sigma.
+    np.testing.assert_allclose(high_order_filter((-1.0) ** i, sigma, order),
+                               (1 - sigma) * (-1.0) ** i, atol=1e-13)
+
+
+def test_remesh_filter_conserves_mass_and_momentum_and_damps_odd_even_noise():
+    rng = np.random.default_rng(5)
+    n, h = 16, 1 / 16
+    x = node_positions((n, n), h) + 0.2 * h * rng.uniform(-1, 1, (2, n * n))
+    ij = np.indices((n, n)).reshape(2, -1).sum(axis=0)
+    m = (1 + 0.01 * (-1.0) ** ij) * h * h
+    u = rng.normal(size=(2, n * n))
+    _, m0, u0 = remesh(x, m, u, (n, n), h)
+    _, m1, u1 = remesh(x, m, u, (n, n), h, filter_strength=1.0)
+    assert m1.sum() == pytest.approx(m0.sum(), rel=1e-14)
+    np.testing.assert_allclose(u1 @ m1, u0 @ m0, rtol=0, atol=1e-14)
+    checker = (-1.0) ** ij
+    assert abs(checker @ m1) < 0.01 * abs(checker @ m0)  # the odd-even mass mode is gone
+
+
+def test_bad_filter_order_is_refused():
+    with pytest.raises(ValueError, match="filter_order = 8 is not allowed; allowed: 4, 6"):
+        high_order_filter(np.zeros(8), 0.5, 8)
