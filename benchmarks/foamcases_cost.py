@@ -42,7 +42,10 @@ def measure(preset: str, ranks: int, steps: int, model: str, workdir: Path) -> d
     ck = [float(x) for x in re.findall(r"ClockTime = (\S+) s", text, re.M)]
     n = len(ex) - SKIP
     per_step = (ex[-1] - ex[SKIP - 1]) / n
-    wall_step = (ck[-1] - ck[SKIP - 1]) / n if ck[-1] > ck[SKIP - 1] else per_step
+    # ClockTime has whole seconds: use it only over a long enough span. MPI ranks busy-wait,
+    # so the master's ExecutionTime is close to wall time anyway.
+    span = ck[-1] - ck[SKIP - 1]
+    wall_step = span / n if span >= 20 else per_step
     shutil.rmtree(case)
     full = CaseSpec(mesh=preset, model=model)
     return {

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from analysis.__main__ import main
 from analysis.readers import read_plane
 from foamcases.dictionaries import write_case
 from foamcases.runner import run_case
-from foamcases.spec import CaseSpec
+from foamcases.spec import CaseSpec, Resolution
 
 pytestmark = pytest.mark.openfoam
 
@@ -26,12 +27,19 @@ KEYS = ("opening", "model", "cells", "Re", "S_d", "planes_z_over_R", "swirl_numb
 def report(tmp_path_factory):
     root = tmp_path_factory.mktemp("rep")
     cases = []
-    for name, opening in (("a100", 1.0), ("a50", 0.5)):
-        spec = CaseSpec(mesh="tiny", model="OEM", opening=opening, T_1=0.02, T_2=0.06,
-                        write_interval_T=0.03)
+    small = Resolution(5, 2, 3, 2, 1, 4, 28, 9)  # a coarser copy of a100
+    for name, opening, extra in (("a100", 1.0, {"mesh": "tiny"}), ("a50", 0.5, {"mesh": "tiny"}),
+                                 ("p100", 1.0, {"mesh": "tiny", "np": 2}),
+                                 ("s100", 1.0, {"resolution": small})):
+        spec = CaseSpec(model="OEM", opening=opening, T_1=0.02, T_2=0.06,
+                        write_interval_T=0.03, **extra)
         case = write_case(spec, root / name)
         run_case(case, progress=False, log_fn=lambda s: None)
         cases.append(case)
+    # p100 as a parallel run left decomposed: drop its reconstructed times.
+    for d in (root / "p100").iterdir():
+        if d.is_dir() and d.name.replace(".", "").isdigit() and float(d.name) > 0:
+            shutil.rmtree(d)
     out = root / "report"
     assert main(["report", *map(str, cases), "--out", str(out)]) == 0
     return cases, out, json.loads((out / "summary.json").read_text())
@@ -50,14 +58,16 @@ def _walk(obj, path=""):
 
 def test_every_file_is_written(report):
     _, out, summary = report
-    assert set(summary) == {"a100", "a50"}
+    assert set(summary) == {"a100", "a50", "p100", "s100"}
     for name in summary:
         for f in (f"{name}_swirl.csv", f"{name}_profile_z1.csv", f"{name}_profile_z3.csv",
                   f"{name}_profile_z5.csv", f"{name}_monitor_U.csv"):
             assert (out / f).stat().st_size > 100, f
     pngs = sorted(out.glob("*.png"))
     assert {"profiles.png", "swirl.png"} <= {p.name for p in pngs}
-    assert len(pngs) >= 2 + 2 * 5  # + per case: monitor, 2 maps, streamlines, vorticity
+    assert len(pngs) >= 2 + 4 * 5  # + per case: monitor, 2 maps, streamlines, vorticity
+    # The decomposed case's full field was read from processor*/ for its vorticity map.
+    assert (out / "p100_meridional_vorticity.png").exists()
     for p in pngs:
         data = p.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, p.name
@@ -75,7 +85,7 @@ def test_summary_numbers_are_finite_or_null_with_a_reason(report):
                 assert any(top in k or k in path for k in s["notes"]), (name, path)
             elif isinstance(v, float):
                 assert math.isfinite(v), (name, path)
-        assert s["cost"]["steps"] >= 50 and s["cost"]["ranks"] == 1
+        assert s["cost"]["steps"] >= 50 and s["cost"]["ranks"] == (2 if name == "p100" else 1)
         assert s["S_d"] == pytest.approx(0.22)
         assert s["averaging_window"]["T_1"] == pytest.approx(0.02)
 
@@ -99,3 +109,15 @@ def test_fluxes_obey_continuity_and_cauchy_schwarz(report):
             fzz = s["F_zz_norm"][k] * math.pi  # back to rho V_b^2 units
             assert fzz >= q**2 / a * (1 - 1e-9)
             assert fzz == pytest.approx(float(np.sum(uz**2 * p.area)), rel=1e-6)
+
+
+def test_coarser_copy_is_compared_with_the_finer_case(report):
+    _, out, summary = report
+    comp = {d["case"]: d for d in json.loads((out / "comparison.json").read_text())}
+    assert set(comp) == {"s100"} and comp["s100"]["against"] in ("a100", "p100")
+    fine = summary[comp["s100"]["against"]]["swirl_number"]
+    coarse = summary["s100"]["swirl_number"]
+    expect = max(abs(a - b) for a, b in zip(coarse, fine, strict=True))
+    assert comp["s100"]["S_max_abs_diff"] == pytest.approx(expect, rel=1e-12)
+    for key in ("z1", "z3", "z5"):
+        assert math.isfinite(comp["s100"][f"{key}_Vz_rms_diff"])
