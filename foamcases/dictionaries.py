@@ -228,7 +228,7 @@ def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
 
 
 # Measured on the 2-core development machine (benchmarks/foamcases_cost.md).
-CORE_SECONDS_PER_CELL_STEP = 4.0e-6
+CORE_SECONDS_PER_CELL_STEP = 5.2e-6  # coarse, 2 ranks: 5.1e-6; serial 6.3e-6
 
 
 def check_with_pyfoam(path: Path) -> None:
