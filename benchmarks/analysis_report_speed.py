@@ -11,6 +11,7 @@ benchmarks/results/analysis_report_speed.md.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -47,13 +48,15 @@ def main() -> None:
     wall = time.perf_counter() - t0
     peak_mb = int(res.stdout.strip().splitlines()[-1]) / 1024
     figs = len(list(out.glob("*.png")))
+    load = os.getloadavg()[0]
     RESULTS.mkdir(exist_ok=True)
     text = (
         "# analysis report: speed and memory\n\n"
         "Command: `python benchmarks/analysis_report_speed.py` (one case, 7 planes, 4 lines, "
         "the monitor series, meridional maps, streamlines and the full-field vorticity map).\n\n"
-        "| mesh | cells | report wall s | peak RSS MB | figures |\n|---|---:|---:|---:|---:|\n"
-        f"| {a.mesh} | {spec.cells} | {wall:.1f} | {peak_mb:.0f} | {figs} |\n\n"
+        "| mesh | cells | report wall s | peak RSS MB | figures | load average |\n"
+        "|---|---:|---:|---:|---:|---:|\n"
+        f"| {a.mesh} | {spec.cells} | {wall:.1f} | {peak_mb:.0f} | {figs} | {load:.1f} |\n\n"
         "Goal: under 30 s. Wall time includes the interpreter start and imports; peak RSS is "
         "the report process's own.\n"
     )
