@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import re
 import shutil
 import tempfile
@@ -106,8 +107,8 @@ def main() -> None:
         "",
         f"Model {a.model}; command: `python benchmarks/foamcases_cost.py`. Steps after the first "
         f"{SKIP} timed from the solver's ExecutionTime; the time step is the start time step of "
-        "max Co = 0.8 at the exhaust speed over the smallest cell, so the step counts to T_2 are "
-        "estimates (the adjustable step of a real run follows the actual Courant number).",
+        "max Co = 0.8 (CaseSpec.dt_initial; pisoFoam's step is fixed), so the step counts to T_2 "
+        f"are those of a real run. Load average at the end: {os.getloadavg()[0]:.1f} (2 cores).",
         "",
         "| preset | cells | ranks | s/step | core µs/cell-step | dt | steps T=0..30 "
         "| core h T=0..30 | core h T=25..30 | basis |",
