@@ -17,6 +17,11 @@ from .cases import CASES, Case
 from .params import SolverParams
 
 EXIT_BAD_INPUT = 2
+# Results of the penalised cases printed after a run (summary.json has them all).
+PENALISED_KEYS = ("linf_end", "wall_shift_cells_end", "drag_x", "drag_coefficient",
+                  "u_rms_diff", "u_max_diff", "v_rms_diff", "v_max_diff", "steady",
+                  "err_90_direct", "err_90_reflected", "err_135_direct", "err_180_all",
+                  "drag_x_end")
 EXIT_UNSTABLE = 3
 
 
@@ -47,7 +52,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Hybrid remeshed SPH (hrSPH): particles carry the flow, a mesh carries "
         "the right-hand side; M'4 remeshing, RK3, weakly compressible Navier-Stokes.",
     )
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,list}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,reference,list}")
     run = sub.add_parser("run", help="run a case", description="Run a case into a directory.")
     cases = run.add_subparsers(dest="case", required=True, metavar="CASE",
                                help=", ".join(CASES))
@@ -58,6 +63,20 @@ def _parser() -> argparse.ArgumentParser:
         c.add_argument("--out", type=Path, required=True, help="run directory (created)")
         c.add_argument("--resume", action="store_true",
                        help="continue from RUN_DIR/checkpoint.npz (may change --t-end)")
+        c.add_argument("--quiet", action="store_true", help="no progress bar")
+    # The spectral reference: the same case options and files; its own numerics.
+    from .reference.run import ReferenceParams
+
+    ref = sub.add_parser("reference", help="run a case with the pseudo-spectral reference",
+                         description="Pseudo-spectral incompressible reference (periodic, "
+                         "2/3 dealiased, integrating-factor RK4) of a case.")
+    rcases = ref.add_subparsers(dest="case", required=True, metavar="CASE",
+                                help=", ".join(CASES))
+    for case in CASES.values():
+        c = rcases.add_parser(case.name, help=case.summary, description=case.summary)
+        _add_fields(c, case.params, "case parameters")
+        _add_fields(c, ReferenceParams, "numerics of the reference")
+        c.add_argument("--out", type=Path, required=True, help="run directory (created)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
     sub.add_parser("list", help="cases, their parameters and defaults")
     return p
@@ -90,6 +109,14 @@ def _list() -> None:
     show(SolverParams)
 
 
+def _print_measures(s: dict[str, Any]) -> None:
+    for key in ("linf_max", "l2_max", "E_k_end", "dissipation_peak", "dissipation_peak_t",
+                "mu_eff_ratio_t1", "spurious_vortex", "verdict", *PENALISED_KEYS):
+        if key in s and s[key] is not None:
+            v = s[key]
+            print(f"  {key} = {v:.6g}" if isinstance(v, float) else f"  {key} = {v}")
+
+
 def _run(args: argparse.Namespace) -> int:
     from .solver import run  # numba compiles or loads its cache on import: only when running
 
@@ -109,13 +136,30 @@ def _run(args: argparse.Namespace) -> int:
           f"{s['wall_seconds']:.1f} s wall"
           + (f", {pps:.3g} particle-steps/s" if pps else "")
           + f"; binding time-step limit: {s['binding_limit']}")
-    for key in ("linf_max", "l2_max", "E_k_end", "dissipation_peak", "dissipation_peak_t"):
-        if key in s:
-            print(f"  {key} = {s[key]:.6g}")
+    _print_measures(s)
     print(f"  wrote {args.out}/: {', '.join(s['files'])}")
     if s["status"] == "unstable":
         print(f"unstable: {s['reason']}; last good checkpoint at t = {s['last_checkpoint_t']:.6g}"
               f" in {args.out / output.CHECKPOINT}", file=sys.stderr)
+        return EXIT_UNSTABLE
+    return 0
+
+
+def _reference(args: argparse.Namespace) -> int:
+    from .reference.run import ReferenceParams, run_reference
+
+    case = CASES[args.case]
+    given = {k: v for k, v in vars(args).items() if k not in ("command", "case", "out", "quiet")}
+    case_names = {f.name for f in dataclasses.fields(case.params)}
+    cp = case.params(**{k: v for k, v in given.items() if k in case_names})
+    rp = ReferenceParams(**{k: v for k, v in given.items() if k not in case_names})
+    s = run_reference(case, cp, rp, args.out, progress=not args.quiet)
+    print(f"{s['case']} (spectral reference): {s['status']} at t = {s['t']:.6g} after "
+          f"{s['steps']} steps, {s['wall_seconds']:.1f} s wall")
+    _print_measures(s)
+    print(f"  wrote {args.out}/: {', '.join(s['files'])}")
+    if s["status"] == "unstable":
+        print(f"unstable: {s['reason']}", file=sys.stderr)
         return EXIT_UNSTABLE
     return 0
 
@@ -126,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         _list()
         return 0
     try:
-        return _run(args)
+        return _reference(args) if args.command == "reference" else _run(args)
     except ValueError as err:  # bad input: a message, not a traceback
         print(f"error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -120,9 +120,13 @@ def step_limits(
     return safe, stable, gnorm
 
 
-def choose_dt(state: State, phys: Physics, sp: SolverParams) -> tuple[float, str, float]:
-    """(dt, binding limit, ||grad u||). A forced dt above a stable limit stops the run."""
+def choose_dt(state: State, phys: Physics, sp: SolverParams,
+              extra: dict[str, float] | None = None) -> tuple[float, str, float]:
+    """(dt, binding limit, ||grad u||). A forced dt above a stable limit stops the run.
+    ``extra``: more limits by name (the penalised case's porous-solid sound speed)."""
     safe, stable, gnorm = step_limits(state, phys, sp)
+    if extra:
+        safe, stable = {**safe, **extra}, {**stable, **extra}
     if not math.isfinite(gnorm):
         raise Instability("NaN or infinite velocity gradient")
     if sp.dt is not None:
@@ -196,7 +200,7 @@ class Run:
 
 
 def _row(case: Case, cp: Any, phys: Physics, sp: SolverParams, state: State, dt: float,
-         binding: str) -> dict[str, Any]:
+         binding: str, pen: Any = None) -> dict[str, Any]:
     snap = snapshot(state, phys, sp)
     row: dict[str, Any] = {
         "t": state.t,
@@ -208,6 +212,8 @@ def _row(case: Case, cp: Any, phys: Physics, sp: SolverParams, state: State, dt:
     }
     for a, mom in enumerate(diagnostics.momentum(state.m, state.u)):
         row[f"momentum_{'xyz'[a]}"] = mom
+    if pen is not None:
+        row.update(pen.record())
     row.update(case.record(cp, phys, snap))
     return row
 
@@ -298,9 +304,18 @@ def run(
         off = not np.allclose(x, node_positions(phys.shape, phys.h), rtol=0, atol=1e-9 * phys.h)
         state, rn = State(0.0, 0, x, u, m, since_remesh=int(off)), Run()
     check_forced_dt(phys, sp, state)
+    pen = case.penalty(cp, phys) if case.penalty is not None else None
+    step_fn = advance
+    if pen is not None:
+        from . import penalisation
+
+        def step_fn(state, phys, sp, dt, gnorm, filter_scale=1.0):
+            return penalisation.advance(state, phys, sp, dt, gnorm, pen, filter_scale)
+
+    extra = pen.limits(phys, sp) if pen is not None else None
     out.mkdir(parents=True, exist_ok=True)
     if not resume:
-        rn.record(_row(case, cp, phys, sp, state, math.nan, ""))
+        rn.record(_row(case, cp, phys, sp, state, math.nan, "", pen))
         _checkpoint(out, case, cp, sp, state, rn, 0.0)
 
     status, reason = "completed", ""
@@ -314,14 +329,14 @@ def run(
     e_min = float(np.nanmin(rn.history["kinetic_energy"]))  # running minimum
     try:
         while state.t < t_end * (1.0 - 1e-12):
-            dt_full, name, gnorm = choose_dt(state, phys, sp)
+            dt_full, name, gnorm = choose_dt(state, phys, sp, extra)
             if dt_full < 1e-9 * t_end:
                 raise Instability(f"time step collapsed to {dt_full:.3g} (binding: {name} limit)")
             dt = min(dt_full, t_end - state.t)
-            state = advance(state, phys, sp, dt, gnorm, filter_scale=dt / dt_full)
+            state = step_fn(state, phys, sp, dt, gnorm, filter_scale=dt / dt_full)
             rn.binding[name] += 1
             rn.remeshes += state.since_remesh == 0
-            row = _row(case, cp, phys, sp, state, dt, name)
+            row = _row(case, cp, phys, sp, state, dt, name, pen)
             rn.record(row)
             bar.update(dt)
             if case.energy_rise_limit is not None:

@@ -60,8 +60,8 @@ def test_acoustic_number_allowed_in_2d_is_refused_in_3d(tmp_path):
 
 
 def test_unknown_case_is_refused():
-    with pytest.raises(ValueError, match=r"case = 'cavity' is not known; allowed: taylor-green"):
-        get_case("cavity")
+    with pytest.raises(ValueError, match=r"case = 'no-such-case' is not known; allowed: taylor"):
+        get_case("no-such-case")
 
 
 def test_forced_time_step_above_the_stable_limit_is_refused(tmp_path):

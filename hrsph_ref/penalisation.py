@@ -1,0 +1,278 @@
+"""Brinkman penalisation in the hrSPH particle-mesh scheme (SPEC C).
+
+    D rho / Dt = -[1 + (1/phi - 1) chi] rho div u
+    rho Du/Dt  = -grad p + div tau + div tau_sgs + rho f - (chi / eta)(u - U_o)
+
+How each term is realised:
+
+* **The penalty term is integrated exactly, by Strang splitting.** Per unit mass it is
+  du/dt = -(chi / (eta rho))(u - U_o), linear with constant coefficients over a step (it does
+  not move particles or change mass), so its exact solution
+  u = U_o + (u - U_o) exp(-chi dt / (eta rho)) is used for half a step before and half a step
+  after the Runge-Kutta step of the other terms (on the particles, which sit on the nodes
+  after remeshing). The factor is in [0, 1] for any dt / eta: the step is not limited by eta.
+  Treated explicitly in RK3 instead (``scheme="explicit"``), the step must satisfy
+  dt chi / (eta rho) <= 2.51 (RK3's real-axis limit), which is a test.
+  Splitting error: in the solid the slip u - U_o is set by the force balance with the
+  other terms; for dt >> eta the split scheme gives a slip of about F dt / 2 instead of the
+  exact F eta / rho (F the other forces per unit mass), still O(dt) and small.
+* **The porosity factor acts on the particle masses.** Mass is carried by particles and the
+  density is their particle-to-mesh sum, so the -rho div u part of continuity is built in
+  (particles that move apart dilute the mesh density). The extra -(1/phi - 1) chi rho div u
+  becomes a rate of change of each particle's mass,
+  dm_p/dt = -(1/phi - 1) (chi div u)_p m_p, integrated by the same RK3 (div u by central
+  differences on the mesh, interpolated to the particles); remeshing then conserves the
+  new masses. Mass is therefore not conserved inside a porous solid (as in the continuous
+  equations). In the solid this raises the speed of sound to c / sqrt(phi) for motions
+  faster than eta, which the explicit pressure term must resolve: with the porosity factor
+  on, a time-step limit ``porous`` dt <= acoustic_cfl sqrt(phi) h / c is added.
+  It is an option (default on for acoustic scattering, where it sets the wall impedance;
+  off for the incompressible benchmarks, where it would cut the step by 1 / sqrt(phi)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import operators as op
+from .equations import acceleration, pressure
+from .geometry import MASKS, check_band, check_mask
+from .integrators import get_integrator
+from .interpolation import m2p, p2m, remesh
+from .params import Physics, SolverParams
+
+Array = NDArray[np.float64]
+SCHEMES = ("exact", "explicit")
+
+
+def check_unit_interval(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+        math.isfinite(value) and 0.0 < value <= 1.0
+    ):
+        raise ValueError(f"{name} = {value!r} is out of range: allowed (0, 1]")
+    return float(value)
+
+
+def check_on_off(name: str, value: str) -> bool:
+    if value not in ("on", "off"):
+        raise ValueError(f"{name} = {value!r} is not known; allowed: on, off")
+    return value == "on"
+
+
+def check_scheme(scheme: str) -> str:
+    if scheme not in SCHEMES:
+        raise ValueError(f"penalty_scheme = {scheme!r} is not known; allowed: "
+                         f"{', '.join(SCHEMES)}")
+    return scheme
+
+
+@dataclass
+class PenaltyParams:
+    """Penalisation options shared by the penalised cases (command-line options)."""
+
+    mask: str = field(default="heaviside", metadata={
+        "help": f"mask of the solids: {', '.join(MASKS)} (polynomial step over --band cells)"})
+    band: float = field(default=4.0, metadata={
+        "help": "width in cells of the smooth mask, centred on the surface, in (0, 20]"})
+    phi: float = field(default=1e-2, metadata={"help": "porosity phi of the solids, in (0, 1]"})
+    alpha: float = field(default=2e-2, metadata={
+        "help": "alpha in the normalised permeability eta = alpha phi, in (0, 1]"})
+    porosity: str = field(default="off", metadata={
+        "help": "porosity factor (1/phi - 1) chi in continuity: on, off"})
+    penalty_scheme: str = field(default="exact", metadata={
+        "help": "penalty integration: exact (split, any dt), explicit (in RK3; dt <= 2.5 eta)"})
+
+    def __post_init__(self) -> None:
+        check_mask(self.mask)
+        check_band(self.band)
+        check_unit_interval("phi", self.phi)
+        check_unit_interval("alpha", self.alpha)
+        check_on_off("porosity", self.porosity)
+        check_scheme(self.penalty_scheme)
+
+    @property
+    def eta(self) -> float:
+        return self.alpha * self.phi
+
+
+@dataclass
+class Penalty:
+    """The solids on the mesh, and what the step needs to penalise them."""
+
+    chi: Array  # (*shape), 1 in the solid
+    u_o: Array  # (d, *shape), the solids' velocity
+    eta: float
+    phi: float = 1.0
+    porosity: bool = False
+    scheme: str = "exact"
+    force: Array | None = None  # body force per unit mass (d, *shape)
+    # Penalty force on the solids (momentum removed from the particles per unit time) of the
+    # last step, (d,): the drag the fluid exerts on the bodies.
+    drag: Array = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.eta) and self.eta > 0.0):
+            raise ValueError(f"eta = {self.eta!r} is out of range: it must be > 0")
+        check_unit_interval("phi", self.phi)
+        check_scheme(self.scheme)
+        if self.chi.min() < 0.0 or self.chi.max() > 1.0:
+            raise ValueError("chi must lie in [0, 1]")
+        if self.u_o.shape != (self.chi.ndim, *self.chi.shape):
+            raise ValueError(f"u_o has shape {self.u_o.shape}, expected "
+                             f"{(self.chi.ndim, *self.chi.shape)}")
+        self.drag = np.zeros(self.chi.ndim)
+
+    @classmethod
+    def from_params(cls, pp: PenaltyParams, chi: Array, u_o: Array,
+                    force: Array | None = None) -> Penalty:
+        return cls(chi, u_o, pp.eta, pp.phi, check_on_off("porosity", pp.porosity),
+                   pp.penalty_scheme, force)
+
+    def limits(self, phys: Physics, sp: SolverParams) -> dict[str, float]:
+        """Extra time-step limits (safe, stable): only the porous-solid sound speed."""
+        if not self.porosity or self.phi >= 1.0:
+            return {}
+        return {"porous": sp.acoustic_cfl * math.sqrt(self.phi) * phys.h / phys.c}
+
+    def record(self) -> dict[str, float]:
+        return {f"drag_{'xyz'[a]}": float(v) for a, v in enumerate(self.drag)}
+
+
+def relax(u: Array, u_o: Array, rate: Array, dt: float) -> Array:
+    """Exact solution after dt of du/dt = -rate (u - u_o), rate >= 0 (per particle)."""
+    return u_o + (u - u_o) * np.exp(-rate * dt)
+
+
+def _at_particles(x: Array | None, f: Array, h: float, sp: SolverParams) -> Array:
+    """Mesh field(s) at the particles; x None: the particles sit on the nodes."""
+    if x is None:
+        return f.reshape(f.shape[0], -1)
+    return m2p(x, f, h, sp.kernel, sp.backend)
+
+
+def _penalise(x: Array | None, u: Array, m: Array, pen: Penalty, phys: Physics,
+              sp: SolverParams, dt: float) -> tuple[Array, Array]:
+    """Half a step of the exact penalty update; returns (u, momentum removed (d,))."""
+    f = _at_particles(x, np.concatenate([pen.chi[None], pen.u_o]), phys.h, sp)
+    chi_p, uo_p = np.clip(f[0], 0.0, 1.0), f[1:]
+    rho_p = m / phys.h**phys.dim  # the particle's density (its nominal volume is h^d)
+    new = relax(u, uo_p, chi_p / (pen.eta * rho_p), dt)
+    return new, (u - new) @ m
+
+
+def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
+    """d(x, u, m)/dt of everything but the (split) penalty term; with ``pen.scheme ==
+    'explicit'`` the penalty is included here instead."""
+    from .solver import Instability  # the solver imports this module lazily: no cycle
+
+    h, dim, shape = phys.h, phys.dim, phys.shape
+    cell = h**dim
+    calls = [0]
+    grow = 1.0 / pen.phi - 1.0
+
+    def rhs(t: float, y: list[Array]) -> list[Array]:
+        x, u, m = y
+        identity = on_nodes and calls[0] == 0
+        calls[0] += 1
+        q = np.concatenate([m[None], m[None] * u])
+        mesh = q.reshape((dim + 1, *shape)) if identity else p2m(
+            x, q, shape, h, sp.kernel, sp.backend)
+        mass = mesh[0]
+        mmin = float(mass.min())
+        if not math.isfinite(mmin):
+            raise Instability("NaN or infinite mass on the mesh")
+        if mmin <= 0.0:
+            raise Instability(f"density went negative on the mesh (min mass {mmin:.3g})")
+        rho = mass / cell
+        um = mesh[1:] / mass
+        a, _ = acceleration(rho, um, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
+                            sp.model, sp.cs, sp.backend)
+        if pen.force is not None:
+            a = a + pen.force
+        fields = [a]
+        if pen.porosity:
+            fields.append((pen.chi * op.divergence(um, h))[None])
+        if pen.scheme == "explicit":
+            fields.append(np.concatenate([pen.chi[None], pen.u_o]))
+        f = _at_particles(None if identity else x, np.concatenate(fields), h, sp)
+        a_p = f[:dim]
+        mdot = np.zeros_like(m)
+        k = dim
+        if pen.porosity:
+            mdot = -grow * f[k] * m
+            k += 1
+        if pen.scheme == "explicit":
+            rate = np.clip(f[k], 0.0, 1.0) / (pen.eta * m / cell)
+            a_p = a_p - rate * (u - f[k + 1:k + 1 + dim])
+        return [u, a_p, mdot]
+
+    return rhs
+
+
+def advance(state, phys: Physics, sp: SolverParams, dt: float, gnorm: float, pen: Penalty,
+            filter_scale: float = 1.0):
+    """One penalised step: P(dt/2), RK3 of the rest, remeshing if due, P(dt/2) (Strang)."""
+    from .solver import Instability, State
+
+    on_nodes = state.since_remesh == 0
+    u, m = state.u, state.m
+    removed = np.zeros(phys.dim)
+    if pen.scheme == "exact":
+        u, removed = _penalise(None if on_nodes else state.x, u, m, pen, phys, sp, 0.5 * dt)
+    rhs = stage_rhs(phys, sp, pen, on_nodes)
+    with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
+        x, u, m = get_integrator(sp.integrator)([state.x, u, m], state.t, dt, rhs)
+    if not (np.isfinite(x).all() and np.isfinite(u).all() and np.isfinite(m).all()):
+        raise Instability("NaN or infinite particle position, velocity or mass")
+    if not m.min() > 0.0:
+        raise Instability(f"a particle mass went negative (min {m.min():.3g})")
+    strain = state.strain + dt * gnorm
+    since = state.since_remesh + 1
+    due = since >= sp.remesh_every or (
+        sp.remesh_distortion is not None and strain >= sp.remesh_distortion
+    )
+    if due:
+        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter * filter_scale,
+                         sp.filter_order)
+        if not m.min() > 0.0:
+            raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
+        strain, since = 0.0, 0
+    if pen.scheme == "exact":
+        u, more = _penalise(None if since == 0 else x, u, m, pen, phys, sp, 0.5 * dt)
+        removed = removed + more
+    pen.drag = removed / dt
+    return State(state.t + dt, state.step + 1, x, u, m, strain, since)
+
+
+def mesh_drag(u_mesh: Array, rho_mesh: Array, pen: Penalty, h: float) -> Array:
+    """The drag integral of (chi / eta)(u - U_o) dV over the mesh (d,), the continuous
+    definition (the split scheme's momentum removal, Penalty.drag, is what balances the
+    body force exactly)."""
+    del rho_mesh  # the SPEC's penalty term per unit volume carries no density
+    return ((pen.chi / pen.eta)[None] * (u_mesh - pen.u_o)).reshape(u_mesh.shape[0], -1).sum(
+        axis=1) * h ** u_mesh.shape[0]
+
+
+def solids_on_mesh(
+    pp: PenaltyParams, phys: Physics, solids: list[tuple[Array, tuple[float, ...], str]],
+) -> tuple[Array, Array, Array]:
+    """chi, U_o and the signed distance to the nearest solid on the nodes of a 2-D case,
+    for solids given as (triangles of an extruded STL, U_o, name)."""
+    from .geometry import combine, solid_mask_2d
+    from .interpolation import node_positions
+
+    if phys.dim != 2:
+        raise ValueError(f"dim = {phys.dim}: penalised cases are 2-D (the STL's section z = 0)")
+    nodes = node_positions(phys.shape, phys.h)
+    chis, vels, sds = [], [], []
+    for tri, u_o, name in solids:
+        chi, sd = solid_mask_2d(tri, nodes, phys.length, phys.h, pp.mask, pp.band, name)
+        chis.append(chi.reshape(phys.shape))
+        sds.append(sd.reshape(phys.shape))
+        vels.append(u_o)
+    chi, u_o = combine(chis, vels, phys.dim)
+    return chi, u_o, np.min(sds, axis=0)

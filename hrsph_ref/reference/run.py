@@ -1,0 +1,156 @@
+"""Run a hrSPH case with the pseudo-spectral reference; the same files as `run` writes.
+
+The case supplies its initial particles on the mesh nodes (their velocity is the initial
+field), its recorded columns, measures and files; only the flow solver differs. The reference
+is incompressible: density is rho0 everywhere and the case's initial pressure is not used.
+Columns named ``enstrophy`` are replaced by the spectral value (the case's own is from central
+differences, a second-order approximation of it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from .. import output
+from ..cases.base import Case, Snapshot
+from ..params import check_positive, check_range
+from . import spectral as sp
+
+MAX_CFL = 0.9
+
+
+@dataclass
+class ReferenceParams:
+    """Numerics of the spectral reference (command-line options of `reference`)."""
+
+    cfl: float = field(default=0.5, metadata={
+        "help": f"advective number dt sum_i max|u_i| / h, in (0, {MAX_CFL}]"})
+    dt: float | None = field(default=None, metadata={
+        "help": "force a fixed time step (refused above the advective limit)"})
+    record_every: int = field(default=1, metadata={
+        "help": "record the case's columns every this many steps (>= 1)"})
+
+    def __post_init__(self) -> None:
+        check_range("cfl", self.cfl, 0.0, MAX_CFL)
+        check_positive("dt", self.dt)
+        if (isinstance(self.record_every, bool) or not isinstance(self.record_every, int)
+                or self.record_every < 1):
+            raise ValueError(f"record_every = {self.record_every!r} is out of range: an "
+                             "integer >= 1")
+
+
+def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
+                  progress: bool = True) -> dict[str, Any]:
+    """Integrate the case's initial field to its end time; returns summary.json's content."""
+    if getattr(case, "penalty", None) is not None:
+        raise ValueError(f"case = {case.name!r} has penalised solids; the spectral reference "
+                         "is for fully periodic flows without solids")
+    phys = case.physics(cp)
+    grid = sp.Grid(phys.dim, phys.n, phys.length)
+    if phys.n % 2:
+        raise ValueError(f"n = {phys.n} is out of range: the reference needs an even n")
+    t_end = case.t_end(cp)
+    x, u0, _ = case.initial(cp, phys)
+    k, k2, mask = grid.k(), grid.k2(), grid.dealias_mask()
+    # Truncated to the dealiased modes from the start, so that the products of the kept modes
+    # are exact (Galerkin); the projection removes any divergence of the initial field.
+    uh = sp.project(sp.forward(u0.reshape((phys.dim, *phys.shape)), phys.dim) * mask, k, k2)
+    truncated = 1.0 - sp.kinetic_energy_mean(uh, grid) / max(
+        0.5 * float(np.mean(np.sum(u0 * u0, axis=0))), 1e-300)
+    m = np.full(phys.particles, phys.rho0 * phys.h**phys.dim)
+    rho = np.full(phys.shape, phys.rho0)
+    u = sp.inverse(uh, grid)
+    if rp.dt is not None and rp.dt > sp.stable_dt(u, grid, MAX_CFL):
+        raise ValueError(f"dt = {rp.dt:.6g} is above the stable limit: allowed (0, "
+                         f"{sp.stable_dt(u, grid, MAX_CFL):.6g}] (advective limit)")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    history: dict[str, list] = {}
+
+    def record(t: float, step: int, dt: float, u: np.ndarray) -> dict[str, Any]:
+        snap = Snapshot(t, x, u.reshape(phys.dim, -1), m, u, rho)
+        row: dict[str, Any] = {"t": t, "step": step, "dt": dt,
+                               "kinetic_energy": sp.kinetic_energy_mean(uh, grid) * phys.volume}
+        row.update(case.record(cp, phys, snap))
+        if "enstrophy" in row:
+            row["enstrophy"] = sp.enstrophy_mean(uh, grid)
+        n0 = len(history.get("t", []))
+        for key, v in row.items():
+            history.setdefault(key, [math.nan] * n0).append(v)
+        return row
+
+    record(0.0, 0, math.nan, u)
+    t, step, status, reason = 0.0, 0, "completed", ""
+    e_min = history["kinetic_energy"][0]
+    start = time.perf_counter()
+    bar = tqdm(total=t_end, disable=not progress, unit="t", mininterval=0.5,
+               bar_format="{desc}{percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} "
+               "[{elapsed}<{remaining}{postfix}]", desc=case.name + " (spectral) ")
+    dts = []
+    try:
+        while t < t_end * (1.0 - 1e-12):
+            dt = rp.dt if rp.dt is not None else sp.stable_dt(u, grid, rp.cfl)
+            dt = min(dt, t_end - t)
+            uh = sp.ifrk4_step(uh, dt, phys.nu, grid, k, k2, mask)
+            t, step = t + dt, step + 1
+            dts.append(dt)
+            u = sp.inverse(uh, grid)
+            if not np.isfinite(u).all():
+                raise FloatingPointError("NaN or infinite velocity")
+            bar.update(dt)
+            if step % rp.record_every == 0 or t >= t_end * (1.0 - 1e-12):
+                row = record(t, step, dt, u)
+                lim = case.energy_rise_limit
+                if lim is not None and row["kinetic_energy"] > e_min * (1.0 + lim):
+                    raise FloatingPointError(
+                        f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
+                        f"minimum so far (allowed {1 + lim:g})")
+                e_min = min(e_min, row["kinetic_energy"])
+    except FloatingPointError as err:
+        status, reason = "unstable", str(err)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", "interrupted by the user"
+    finally:
+        bar.close()
+    wall = time.perf_counter() - start
+    cols = {key: np.asarray(v) for key, v in history.items()}
+    arrays = {"u": u, **{f"history/{key}": v for key, v in cols.items()}}
+    output.save_checkpoint(out / output.CHECKPOINT, arrays,
+                           {"case": case.name, "solver": "pseudo-spectral", "t": t,
+                            "step": step})
+    summary: dict[str, Any] = {
+        "case": case.name,
+        "solver": "pseudo-spectral (Fourier-Galerkin, 2/3 dealiasing, integrating-factor RK4)",
+        "status": status,
+        "reason": reason,
+        "parameters": {"case": dataclasses.asdict(cp), "reference": dataclasses.asdict(rp)},
+        "dim": phys.dim,
+        "mesh": list(phys.shape),
+        "kept_modes_per_axis": int(2 * math.ceil(phys.n / 3.0) - 1),
+        "initial_energy_truncated": truncated,
+        "nu": phys.nu,
+        "t_end": t_end,
+        "t": t,
+        "steps": step,
+        "wall_seconds": wall,
+        "dt_min": min(dts) if dts else None,
+        "dt_max": max(dts) if dts else None,
+        "divergence_max_end": sp.divergence_max(uh, grid),
+    }
+    summary.update(case.measures(cp, phys, cols))
+    common = ["t", "step", "dt", "kinetic_energy"]
+    output.write_csv(out / "timeseries.csv", cols, common + [c for c in cols if c not in common])
+    snap = Snapshot(t, x, u.reshape(phys.dim, -1), m, u, rho)
+    summary["files"] = ["summary.json", "timeseries.csv", output.CHECKPOINT] + case.write(
+        cp, phys, cols, snap, out)
+    output.write_json(out / output.SUMMARY, summary)
+    return summary
