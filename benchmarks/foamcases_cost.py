@@ -85,7 +85,8 @@ def main() -> None:
         if preset in measured:
             continue
         for ranks in (1, 2):
-            ref = max((r for r in rows if r["ranks"] == ranks), key=lambda r: r["cells"])
+            ref = max((r for r in rows if r["ranks"] == ranks and r["basis"] == "measured"),
+                      key=lambda r: r["cells"])
             full = CaseSpec(mesh=preset, model=a.model)
             per_step = ref["core_s_per_cell_step"] * full.cells / ranks
             rows.append({
