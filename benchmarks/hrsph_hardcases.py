@@ -117,7 +117,8 @@ def _report() -> None:
                   "E_k_end", "eps_peak", "eps_peak_t", "Z_peak", "Z_peak_t", "E_err_max",
                   "E_err_end", "eps_err_max", "mu_eff_ratio_peak", "verdict"]),
         "isotropic": ("Isotropic turbulence, 64^3 unless stated, from a random solenoidal "
-                      "field E(k) ~ k^4 exp(-2 (k/4)^2), u' = 1, seed 1 (not the JHU snapshot).",
+                      "field E(k) ~ k^4 exp(-2 (k/4)^2), max |u| = 1 (u' = 0.217), seed 1 "
+                      "(not the JHU snapshot). Unforced: the energy decays.",
                       ["label", "model", "n", "re", "t_end", "status", "t", "steps", "wall_s",
                        "E_k_end", "tail_slope_end", "lagrangian_cfl_max", "verdict"]),
     }

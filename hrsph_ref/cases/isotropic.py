@@ -4,7 +4,8 @@ The thesis started from a filtered, down-sampled snapshot of the JHU forced isot
 turbulence database, which is not reachable here; this case starts instead from a random
 solenoidal field (hrsph_ref.spectra.random_solenoidal_field) with the shell spectrum
 E(k) ~ k^4 exp(-2 (k / k0)^2), seeded, scaled so that the largest initial speed is U = 1 (as in
-the other cases: Ma = U / c is then the largest initial Mach number; u' is about 0.27).
+the other cases: Ma = U / c is then the largest initial Mach number; at 64^3, seed 1,
+E_k(0) = 0.0704 = 3 u'^2 / 2, so u' = 0.217).
 Re = U L / nu with L = 1. Uniform initial density: the initial pressure is not in balance, so
 a weak acoustic transient of relative size Ma^2 follows.
 
