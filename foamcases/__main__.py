@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -21,8 +22,8 @@ def _parse_set(items: list[str]) -> dict[str, object]:
         if "=" not in item:
             raise SpecError(f"--set takes NAME=VALUE, got {item!r}")
         key, val = item.split("=", 1)
-        if key not in FIELD_TYPES or key in ("resolution", "extra"):
-            names = ", ".join(k for k in FIELD_TYPES if k not in ("resolution", "extra"))
+        if key not in FIELD_TYPES or key == "resolution":
+            names = ", ".join(k for k in FIELD_TYPES if k != "resolution")
             raise SpecError(f"--set: unknown parameter {key!r}; known: {names}")
         typ = str(FIELD_TYPES[key])
         if "str" in typ:
@@ -75,8 +76,6 @@ def _mesh_cells(case: Path) -> int | None:
         return None
     with owner.open() as fh:
         head = fh.read(2000)
-    import re
-
     m = re.search(r"nCells:\s*(\d+)", head)
     return int(m.group(1)) if m else None
 

@@ -75,15 +75,12 @@ def _vec(*c: float) -> str:
     return " ".join(f"{x:.10g}" for x in c)
 
 
-def _sample_fields(has_k: bool) -> str:
-    fields = ["U", "UMean", "UPrime2Mean", "p", "pMean", "nut", "nutMean"]
-    if has_k:
-        fields += ["k", "kMean"]
-    return " ".join(fields)
+# Every model has a k field (MSM registers its test-filter energy k_t under that name).
+SAMPLE_FIELDS = "U UMean UPrime2Mean p pMean nut nutMean k kMean"
 
 
-def _average_fields(has_k: bool) -> str:
-    names = [("U", True), ("p", True), ("nut", False)] + ([("k", False)] if has_k else [])
+def _average_fields() -> str:
+    names = [("U", True), ("p", True), ("nut", False), ("k", False)]
     return "\n".join(
         f"            {n} {{ mean on; prime2Mean {'on' if p2 else 'off'}; base time; }}"
         for n, p2 in names
@@ -192,9 +189,9 @@ def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
         "max_co": spec.max_co,
         "libs": libs,
         "start_average": f"{spec.start_average:.10g}",
-        "average_fields": _average_fields(m.has_k),
+        "average_fields": _average_fields(),
         "monitor": _vec(*(c * spec.R for c in MONITOR_OVER_R)),
-        "sample_fields": _sample_fields(m.has_k),
+        "sample_fields": SAMPLE_FIELDS,
         "planes": plane_dicts(spec),
         "lines": line_dicts(spec),
         "div_U": "linear",

@@ -11,7 +11,6 @@ class LESModel:
     foam_type: str
     coeffs: str  # the <type>Coeffs sub-dictionary, OpenFOAM syntax
     own_library: bool  # True: needs the project's libengineLESModels.so
-    has_k: bool  # solves (or provides) a sub-grid k field, written as 0/k
     doc: str
 
 
@@ -21,7 +20,6 @@ MODELS: dict[str, LESModel] = {
         "kEqn",
         "kEqnCoeffs\n{\n    Ck              0.094;\n    Ce              0.93;\n}",
         False,
-        True,
         "OEM: one-equation eddy-viscosity model (Yoshizawa), v1912 kEqn, "
         "Ck = 0.094, Ce = 0.93 as the thesis",
     ),
@@ -30,7 +28,6 @@ MODELS: dict[str, LESModel] = {
         "dynamicKEqn",
         "dynamicKEqnCoeffs\n{\n    filter          simple;\n}",
         False,
-        True,
         "LDOEM: localised dynamic one-equation model (Kim & Menon), v1912 dynamicKEqn, "
         "simple filter",
     ),
@@ -41,7 +38,6 @@ MODELS: dict[str, LESModel] = {
         "    Ck              0.094;  // start and fallback only\n"
         "    Ce              1.048;  // start and fallback only\n    writeFields     true;\n}",
         True,
-        True,
         "DOEM: dynamic one-equation model, coefficients averaged over the whole domain "
         "(as OpenFOAM 1.6 dynOneEqEddy), project library",
     ),
@@ -50,7 +46,6 @@ MODELS: dict[str, LESModel] = {
         "mixedScale",
         "mixedScaleCoeffs\n{\n    Cm              0.06;\n    alpha           0.5;\n"
         "    filter          simple;\n    writeFields     true;  // k_t, as the field k\n}",
-        True,
         True,
         "MSM: mixed-scale model (Sagaut; Lenormand, Sagaut & Ta Phuoc 2000), "
         "Cm = 0.06, alpha = 1/2, project library",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 MODELS = ("OEM", "DOEM", "LDOEM", "MSM")
@@ -108,7 +108,6 @@ class CaseSpec:
     dt: float | None = None  # fixed time step (t units); None: from max_co (dt_initial)
     write_interval_T: float = 1.0  # time between written fields, in T units
     np: int = 1
-    extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         self._validate()
@@ -300,9 +299,7 @@ class CaseSpec:
         }
 
     def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d.pop("extra")
-        return d
+        return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> CaseSpec:

@@ -96,10 +96,8 @@ def test_fluxes_obey_continuity_and_cauchy_schwarz(report):
     cases, _, summary = report
     for case in cases:
         s = summary[case.name]
-        t = f"{s['sample_time']:.10g}"
         t = next(p.name for p in (case / "postProcessing/planes").iterdir()
-                 if float(p.name) == s["sample_time"]) if not (
-            case / "postProcessing/planes" / t).exists() else t
+                 if float(p.name) == s["sample_time"])
         for k in range(1, 7):
             p = read_plane(case, f"z{k}", t)
             uz = p.fields["UMean"][:, 2]
