@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from .dictionaries import CaseExistsError, read_case, write_case
+from .initial import InitError, check_source
 from .runner import RunError, has_results, latest_time, run_case
 from .spec import MODELS, PRESETS, CaseSpec, Resolution, SpecError
 
@@ -52,7 +53,11 @@ def cmd_new(a: argparse.Namespace) -> int:
     spec = CaseSpec(**kw)  # type: ignore[arg-type]
     print(f"Case {a.case_dir}: opening {spec.opening:g}, model {spec.model}, mesh "
           f"{spec.mesh_name}, {spec.cells} cells, {spec.np} rank(s)")
-    write_case(spec, Path(a.case_dir), force=a.force)
+    init = check_source(spec, Path(a.map_from)) if a.map_from else None
+    write_case(spec, Path(a.case_dir), force=a.force, init_from=init)
+    if init:
+        print(f"  starts from {init['case']} at t = {init['time']} (T = {init['T']:.4g}), "
+              "its fields mapped onto this mesh")
     d = spec.derived()
     print(f"  nu = {d['nu']:.4g}, S_d = {d['S_d']:.4g}, h = {d['h']:.4g} R, R_i = {d['R_i']:.4g} R,"
           f" L_c = {d['L_c']:g} R")
@@ -98,6 +103,9 @@ def cmd_info(a: argparse.Namespace) -> int:
     print("Derived:")
     for k, v in d.items():
         print(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")
+    init = record.get("init_from")
+    if init:
+        print(f"Started from: {init['case']} at t = {init['time']} (T = {init['T']:.4g})")
     cells = _mesh_cells(case)
     print(f"Mesh: {'not generated yet' if cells is None else f'{cells} cells'}"
           f" (stated {spec.cells})")
@@ -139,6 +147,9 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("--write-interval", type=float, help="write interval in T units (default 1)")
     n.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="any other CaseSpec parameter, e.g. --set L_e=6")
+    n.add_argument("--map-from", metavar="SRC_CASE",
+                   help="start from the latest fields of another case of the same geometry "
+                        "(mapFields -consistent), e.g. a shared spin-up")
     n.add_argument("--force", action="store_true", help="replace an existing directory")
     n.set_defaults(func=cmd_new)
     r = sub.add_parser("run", help="mesh and run a case (Allrun with progress)")
@@ -163,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     a = parser().parse_args(argv)
     try:
         return a.func(a)
-    except (SpecError, CaseExistsError, FileNotFoundError, NotImplementedError) as exc:
+    except (SpecError, CaseExistsError, FileNotFoundError, NotImplementedError, InitError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except RunError as exc:

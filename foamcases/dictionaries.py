@@ -240,8 +240,25 @@ def check_with_pyfoam(path: Path) -> None:
             from exc
 
 
-def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool = True) -> Path:
-    """Write a complete case directory. Refuses an existing directory unless force."""
+def map_step(init: dict | None) -> str:
+    """Allrun's mapFields line for a case started from another case's fields."""
+    if init is None:
+        return "# (starts from the uniform fields of 0/)"
+    t, src = init["time"], init["case"]
+    return (f"# Start from {src} at t = {t}: its fields mapped onto this mesh.\n"
+            f"if [ ! -d {t} ]; then\n"
+            f"    cp -r 0 {t}\n"
+            f"    step mapFields mapFields {src} -sourceTime {t} -consistent\n"
+            f"    rm -rf {t}/*Mean {t}/*Prime2Mean {t}/*_0 {t}/uniform {t}/Co\n"
+            "fi")
+
+
+def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool = True,
+               init_from: dict | None = None) -> Path:
+    """Write a complete case directory. Refuses an existing directory unless force.
+
+    init_from: {"case", "time", "T"} of a source case (initial.check_source) whose fields
+    the run maps onto this mesh before the solver starts."""
     case_dir = Path(case_dir)
     if case_dir.exists() and any(case_dir.iterdir()):
         if not force:
@@ -251,6 +268,7 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
             )
         shutil.rmtree(case_dir)
     values = template_values(spec, case_dir.name)
+    values["map_step"] = map_step(init_from)
     case_dir.mkdir(parents=True, exist_ok=True)
     for rel in DICTIONARIES:
         text = render((TEMPLATES / rel).read_text(), values)
@@ -284,6 +302,7 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
         "planes_z_over_R": list(PLANES_Z_OVER_R),
         "profile_planes": list(PROFILE_PLANES),
         "monitor_over_R": list(MONITOR_OVER_R),
+        "init_from": init_from,
     }
     (case_dir / "case.json").write_text(json.dumps(record, indent=2) + "\n")
     return case_dir

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .dictionaries import read_case
+from .initial import map_fields
 from .logs import LogState
 from .spec import CaseSpec
 
@@ -233,7 +234,7 @@ def run_case(
 ) -> dict:
     """All steps of Allrun; returns (and writes to run.json) what the run cost."""
     case = Path(case).resolve()
-    spec, _record = read_case(case)
+    spec, record = read_case(case)
     require_openfoam()
     if has_results(case) and not resume:
         if not force:
@@ -248,6 +249,9 @@ def run_case(
     if cells != spec.cells:
         raise RunError(f"mesh has {cells} cells, the generator stated {spec.cells}",
                        case / "log.checkMesh")
+    init = record.get("init_from")
+    if init and latest_time(case) == 0:
+        map_fields(case, init, _run_simple, log_fn)
     if spec.np > 1 and not (case / "processor0").exists():
         _run_simple(case, "decomposePar", ["decomposePar"], log_fn)
     res = run_solver(case, spec, progress=progress, log_fn=log_fn)
