@@ -13,7 +13,7 @@ export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export MPLBACKEND := Agg
 
-.PHONY: all setup openfoam venv models demo test lint bench clean-demo
+.PHONY: all setup openfoam venv models demo test lint bench clean-demo study study-resume study-report
 
 all: setup
 
@@ -45,7 +45,7 @@ demo: setup
 	@echo "Demo done. Case: $(DEMO_DIR)/case   Report: $(DEMO_DIR)/report/report.md"
 
 lint: venv
-	$(VPY) -m ruff check foamcases analysis hrsph_ref tests benchmarks
+	$(VPY) -m ruff check foamcases analysis hrsph_ref study tests benchmarks
 
 test: setup lint
 	$(VPY) -m pytest -q -ra
@@ -56,6 +56,24 @@ bench: setup
 	$(VPY) benchmarks/analysis_report_speed.py
 	$(VPY) benchmarks/lesmodels_bench.py
 	$(VPY) benchmarks/hrsph_speed_error.py
+
+# The LES study (study/README.md). From scratch it takes hours on 2 cores (about 1.5 h on the
+# tiny study mesh, far more on coarse): every run shows its progress and is kept in study/runs/
+# as soon as it ends. STUDY_MESH=coarse runs the same plan on the coarse preset.
+STUDY_MESH ?= tiny
+STUDY_CASES ?= study/cases
+study: setup
+	@echo "make study: re-runs every study run from scratch (hours); make study-resume continues"
+	$(VPY) -m study.run_study --mesh $(STUDY_MESH) --cases $(STUDY_CASES) --force
+	$(MAKE) study-report
+
+study-resume: setup
+	$(VPY) -m study.run_study --mesh $(STUDY_MESH) --cases $(STUDY_CASES)
+	$(MAKE) study-report
+
+# Rebuilds study/README.md and its figures from study/runs/ alone (no case needed).
+study-report: venv
+	$(VPY) -m study.make_report
 
 clean-demo:
 	rm -rf $(DEMO_DIR)

@@ -2,10 +2,14 @@
 and the core hours of a run from T = 0 to T_2 (measured per-step cost x estimated steps).
 
     python benchmarks/foamcases_cost.py [--presets tiny,coarse,medium] [--steps 40] [--ranks 1,2]
+        [--developed SRC_CASE]
 
 Writes benchmarks/results/foamcases_cost.md and .csv. Each run starts from the generated
-initial state, at the fixed time step max_co would give at the start; the first 5 steps
-(start-up, first GAMG agglomeration) are left out of the per-step cost.
+initial state, or with --developed from a developed flow (the latest fields of SRC_CASE, a
+case of the default geometry, mapped onto each mesh: the pressure solver then works as hard as
+in a real run, and the Courant numbers are those of a real run), at the fixed time step of
+CaseSpec.dt_initial; the first 5 steps (start-up, first GAMG agglomeration) are left out of the
+per-step cost.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import tempfile
 from pathlib import Path
 
 from foamcases.dictionaries import write_case
+from foamcases.initial import check_source, map_fields, source_time
 from foamcases.runner import _run_simple, run_solver
 from foamcases.spec import PRESETS, CaseSpec
 
@@ -26,15 +31,20 @@ RESULTS = Path(__file__).resolve().parent / "results"
 SKIP = 5
 
 
-def measure(preset: str, ranks: int, steps: int, model: str, workdir: Path) -> dict:
+def measure(preset: str, ranks: int, steps: int, model: str, workdir: Path,
+            developed: Path | None = None) -> dict:
     base = CaseSpec(mesh=preset, model=model)
     dt = base.dt_initial
-    t2 = (steps * dt) / base.t_scale
-    spec = CaseSpec(mesh=preset, model=model, np=ranks, dt=dt, T_1=0.0, T_2=t2,
-                    write_interval_T=t2)
-    case = write_case(spec, workdir / f"{preset}_{model}_np{ranks}", force=True)
+    t0 = float(source_time(developed)) / base.t_scale if developed else 0.0
+    t2 = t0 + (steps * dt) / base.t_scale
+    spec = CaseSpec(mesh=preset, model=model, np=ranks, dt=dt, T_1=t0, T_2=t2,
+                    write_interval_T=t2 - t0)
+    init = check_source(spec, developed) if developed else None
+    case = write_case(spec, workdir / f"{preset}_{model}_np{ranks}", force=True, init_from=init)
     quiet = lambda s: None  # noqa: E731
     _run_simple(case, "blockMesh", ["blockMesh"], quiet)
+    if init:
+        map_fields(case, init, _run_simple, quiet)
     if ranks > 1:
         _run_simple(case, "decomposePar", ["decomposePar"], quiet)
     res = run_solver(case, spec, progress=False, log_fn=quiet)
@@ -57,8 +67,14 @@ def measure(preset: str, ranks: int, steps: int, model: str, workdir: Path) -> d
         "steps_T0_T2": full.steps_estimate,
         "core_h_T0_T2": per_step * ranks * full.steps_estimate / 3600,
         "core_h_T25_T30": per_step * ranks * full.steps_estimate * (5 / 30) / 3600,
-        "basis": "measured",
+        "wall_min_T25_T30": wall_step * full.steps_estimate * (5 / 30) / 60,
+        "co_max": res.co_max_seen,
+        "basis": "measured" + (" (developed flow)" if developed else ""),
     }
+
+
+def _measured(row: dict) -> bool:
+    return row["basis"].startswith("measured")
 
 
 def main() -> None:
@@ -70,13 +86,21 @@ def main() -> None:
     ap.add_argument("--models", default="OEM,LDOEM,DOEM,MSM",
                     help="models compared on --models-preset (empty: skip)")
     ap.add_argument("--models-preset", default="coarse")
+    ap.add_argument("--developed", type=Path, help="map this case's latest fields first")
+    ap.add_argument("--rows-from", type=Path,
+                    help="tabulate the rows a previous run printed to this log (no new run)")
     a = ap.parse_args()
     rows = []
     work = Path(tempfile.mkdtemp(prefix="foamcost"))
-    for preset in a.presets.split(","):
+    if a.rows_from:
+        import ast
+
+        rows = [ast.literal_eval(s) for s in a.rows_from.read_text().splitlines()
+                if s.startswith("{'preset'")]
+    for preset in a.presets.split(",") if not a.rows_from else []:
         for ranks in (int(r) for r in a.ranks.split(",")):
             steps = a.steps if preset != "medium" else max(SKIP + 10, a.steps // 2)
-            row = measure(preset, ranks, steps, a.model, work)
+            row = measure(preset, ranks, steps, a.model, work, a.developed)
             print(row, flush=True)
             rows.append(row)
     # Presets too big to run here: extrapolate from the largest measured per-cell-step cost.
@@ -85,7 +109,7 @@ def main() -> None:
         if preset in measured:
             continue
         for ranks in (1, 2):
-            ref = max((r for r in rows if r["ranks"] == ranks and r["basis"] == "measured"),
+            ref = max((r for r in rows if r["ranks"] == ranks and _measured(r)),
                       key=lambda r: r["cells"])
             full = CaseSpec(mesh=preset, model=a.model)
             per_step = ref["core_s_per_cell_step"] * full.cells / ranks
@@ -96,6 +120,8 @@ def main() -> None:
                 "dt": full.dt_initial, "steps_T0_T2": full.steps_estimate,
                 "core_h_T0_T2": per_step * ranks * full.steps_estimate / 3600,
                 "core_h_T25_T30": per_step * ranks * full.steps_estimate * (5 / 30) / 3600,
+                "wall_min_T25_T30": per_step * full.steps_estimate * (5 / 30) / 60,
+                "co_max": None,
                 "basis": f"extrapolated from {ref['preset']}",
             })
     RESULTS.mkdir(exist_ok=True)
@@ -109,19 +135,25 @@ def main() -> None:
         f"Model {a.model}; command: `python benchmarks/foamcases_cost.py`. Steps after the first "
         f"{SKIP} timed from the solver's ExecutionTime; the time step is the start time step of "
         "max Co = 0.8 (CaseSpec.dt_initial; pisoFoam's step is fixed), so the step counts to T_2 "
-        f"are those of a real run. Load average at the end: {os.getloadavg()[0]:.1f} (2 cores).",
+        "are those of a real run"
+        + (f", started from the developed flow of `{a.developed}` mapped onto each mesh"
+           if a.developed else "")
+        + (f". Rows tabulated from the log of that run, `{a.rows_from.name}` (quiet machine)."
+           if a.rows_from else f". Load average at the end: {os.getloadavg()[0]:.1f} (2 cores)."),
         "",
-        "| preset | cells | ranks | s/step | core µs/cell-step | dt | steps T=0..30 "
-        "| core h T=0..30 | core h T=25..30 | basis |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| preset | cells | ranks | s/step | core µs/cell-step | dt | max Co | steps T=0..30 "
+        "| core h T=0..30 | core h T=25..30 | wall min T=25..30 | basis |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['preset']} | {r['cells']} | {r['ranks']} | {r['s_per_step']:.4g} | "
-            f"{1e6 * r['core_s_per_cell_step']:.3g} | {r['dt']:.3g} | {r['steps_T0_T2']} | "
-            f"{r['core_h_T0_T2']:.3g} | {r['core_h_T25_T30']:.3g} | {r['basis']} |")
-    serial = {r["preset"]: r for r in rows if r["ranks"] == 1 and r["basis"] == "measured"}
-    par = {r["preset"]: r for r in rows if r["ranks"] == 2 and r["basis"] == "measured"}
+            f"{1e6 * r['core_s_per_cell_step']:.3g} | {r['dt']:.3g} | "
+            f"{'-' if r['co_max'] is None else format(r['co_max'], '.2f')} | {r['steps_T0_T2']} | "
+            f"{r['core_h_T0_T2']:.3g} | {r['core_h_T25_T30']:.3g} | "
+            f"{r['wall_min_T25_T30']:.3g} | {r['basis']} |")
+    serial = {r["preset"]: r for r in rows if r["ranks"] == 1 and _measured(r)}
+    par = {r["preset"]: r for r in rows if r["ranks"] == 2 and _measured(r)}
     lines += ["", "Speed-up on 2 ranks (wall time per step, serial / parallel): " + ", ".join(
         f"{p} {serial[p]['wall_s_per_step'] / par[p]['wall_s_per_step']:.2f}x"
         for p in serial if p in par) + "."]
@@ -129,7 +161,8 @@ def main() -> None:
         from foamcases.build import build_models
 
         build_models(log=lambda s: None)
-        mrows = [measure(a.models_preset, 1, a.steps, m, work) for m in a.models.split(",")]
+        mrows = [measure(a.models_preset, 1, a.steps, m, work, a.developed)
+                 for m in a.models.split(",")]
         ref = next((r for r in mrows if r["model"] == "OEM"), mrows[0])
         lines += ["", f"## LES models on the {a.models_preset} preset, serial", "",
                   "| model | s/step | relative to OEM |", "|---|---:|---:|"]

@@ -225,7 +225,7 @@ def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
 
 
 # Measured on the 2-core development machine (benchmarks/foamcases_cost.md).
-CORE_SECONDS_PER_CELL_STEP = 5.2e-6  # coarse, 2 ranks: 5.1e-6; serial 6.3e-6
+CORE_SECONDS_PER_CELL_STEP = 3.6e-6  # coarse, developed flow: 2 ranks 3.59e-6, serial 3.53e-6
 
 
 def check_with_pyfoam(path: Path) -> None:
@@ -246,10 +246,11 @@ def map_step(init: dict | None) -> str:
         return "# (starts from the uniform fields of 0/)"
     t, src = init["time"], init["case"]
     return (f"# Start from {src} at t = {t}: its fields mapped onto this mesh.\n"
-            f"if [ ! -d {t} ]; then\n"
-            f"    cp -r 0 {t}\n"
-            f"    step mapFields mapFields {src} -sourceTime {t} -consistent\n"
-            f"    rm -rf {t}/*Mean {t}/*Prime2Mean {t}/*_0 {t}/uniform {t}/Co\n"
+            "if [ ! -f .mapped ]; then\n"
+            f"    rm -rf '{t}' && cp -r 0 '{t}'\n"
+            f"    step mapFields mapFields '{src}' -sourceTime '{t}' -consistent\n"
+            f"    rm -rf '{t}'/*Mean '{t}'/*Prime2Mean '{t}'/*_0 '{t}'/uniform '{t}'/Co\n"
+            f"    echo '{src} {t}' > .mapped\n"
             "fi")
 
 

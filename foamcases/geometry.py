@@ -143,10 +143,11 @@ class Topology:
 
 
 def _ring_grading(spec: CaseSpec) -> dict[str, Grading]:
-    # Direction 1 of a ring block runs outwards. Cells shrink towards the walls at R_e (exhaust
-    # pipe) and R (liner); ring C is fine at r = R where the jets enter the cylinder.
+    # Direction 1 of a ring block runs outwards. Cells shrink towards the liner at R; ring C is
+    # fine at r = R where the jets enter the cylinder. Ring A is uniform: graded towards R_e its
+    # cells below the head set the time step (the largest Courant numbers are there).
     return {
-        "A": Grading(((1.0, 1.0, 0.5),)),
+        "A": UNIFORM,
         "B": Grading(((0.5, 0.5, 1.0), (0.5, 0.5, 0.35))),
         "C": Grading(((1.0, 1.0, 4.0),)),
     }
@@ -172,10 +173,11 @@ def topology(spec: CaseSpec) -> Topology:
     # Both port-layer ends are walls (annulus floor/ceiling, piston top): fine at both.
     layers.append(Layer("ports", "zp", "z0", ("core", "A", "B", "C"), res.n_zp,
                         Grading(((0.5, 0.5, 3.0), (0.5, 0.5, 1.0 / 3.0)))))
-    # Fine at z = 0 (port edge, separation) and at the head; uniform through the planes.
+    # Fine at z = 0 (port edge, separation), mildly at the head (finer there limits the time
+    # step, see ring A); uniform through the planes.
     layers.append(Layer("cyl", "z0", "zc", ("core", "A", "B"), res.n_zc,
-                        Grading(((0.1, 0.15, 4.0), (0.75, 0.7, 1.0), (0.15, 0.15, 0.25)))))
-    layers.append(Layer("exh", "zc", "ze", ("core", "A"), res.n_ze, Grading(((1.0, 1.0, 3.0),))))
+                        Grading(((0.1, 0.15, 4.0), (0.75, 0.7, 1.0), (0.15, 0.15, 0.6)))))
+    layers.append(Layer("exh", "zc", "ze", ("core", "A"), res.n_ze, Grading(((1.0, 1.0, 1.5),))))
 
     counts = {"A": res.n_ra, "B": res.n_rb, "C": res.n_rc}
     rgrad = _ring_grading(spec)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -46,6 +47,11 @@ def check_source(spec: CaseSpec, src: Path) -> dict:
         pairs = ", ".join(f"{k} {getattr(sspec, k)} vs {getattr(spec, k)}" for k in diff)
         raise InitError(f"--map-from {src}: the source's geometry differs ({pairs}); "
                         "mapFields -consistent needs the same domain")
+    if (src / "run.json").exists():
+        status = json.loads((src / "run.json").read_text()).get("status")
+        if status != "finished":
+            raise InitError(f"--map-from {src}: its run did not finish (status {status}); "
+                            "resume it first")
     name = source_time(src)
     t = float(name)
     if t >= spec.end_time - 0.5 * spec.dt_initial:  # written times carry round-off
@@ -54,16 +60,34 @@ def check_source(spec: CaseSpec, src: Path) -> dict:
     return {"case": str(src), "time": name, "T": t / spec.t_scale}
 
 
+# Written once the mapping succeeded: a time directory without it holds 0/'s uniform fields.
+MAPPED = ".mapped"
+
+
+def is_mapped(case: Path) -> bool:
+    return (Path(case) / MAPPED).exists()
+
+
 def map_fields(case: Path, init: dict, run_simple: Callable[..., Path],
                log_fn: Callable[[str], None]) -> None:
     """Copy 0/ to the source's time, map the source's fields onto it, drop its averages."""
-    target = Path(case) / init["time"]
+    case = Path(case)
+    if not (Path(init["case"]) / init["time"] / "U").exists():
+        # mapFields -sourceTime would silently take the nearest time instead.
+        raise InitError(f"source {init['case']} has no U at t = {init['time']} any more")
+    target = case / init["time"]
     if target.exists():
         shutil.rmtree(target)
-    shutil.copytree(Path(case) / "0", target)
-    run_simple(Path(case), "mapFields",
-               ["mapFields", init["case"], "-sourceTime", init["time"], "-consistent"], log_fn)
+    shutil.copytree(case / "0", target)
+    try:
+        run_simple(case, "mapFields",
+                   ["mapFields", init["case"], "-sourceTime", init["time"], "-consistent"],
+                   log_fn)
+    except Exception:
+        shutil.rmtree(target)  # not the uniform 0/ fields under the source's time
+        raise
     for f in list(target.iterdir()):
         if f.name.startswith(DROP_PREFIXES) or f.name.endswith(DROP_SUFFIXES) \
                 or f.name in ("uniform", "Co", "phi"):
             shutil.rmtree(f) if f.is_dir() else f.unlink()
+    (case / MAPPED).write_text(f"{init['case']} {init['time']}\n")

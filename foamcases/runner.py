@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .dictionaries import read_case
-from .initial import map_fields
+from .initial import is_mapped, map_fields
 from .logs import LogState
 from .spec import CaseSpec
 
@@ -250,7 +250,7 @@ def run_case(
         raise RunError(f"mesh has {cells} cells, the generator stated {spec.cells}",
                        case / "log.checkMesh")
     init = record.get("init_from")
-    if init and latest_time(case) == 0:
+    if init and not is_mapped(case):
         map_fields(case, init, _run_simple, log_fn)
     if spec.np > 1 and not (case / "processor0").exists():
         _run_simple(case, "decomposePar", ["decomposePar"], log_fn)

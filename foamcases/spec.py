@@ -22,7 +22,7 @@ MONITOR_OVER_R = (0.27, 0.0, 0.55)
 
 
 # Peak speed in the domain over the exhaust pipe's bulk speed (see CaseSpec.dt_initial).
-U_PEAK_FACTOR = 2.2
+U_PEAK_FACTOR = 1.77
 
 
 class SpecError(ValueError):
@@ -77,7 +77,9 @@ class Resolution:
 
 # Cells per R for each preset; chosen so the cell counts land where the issue asks
 # (tiny <= 20 k, coarse 100-200 k, medium ~1 M, paper ~8 M) at the default geometry.
-PRESET_SCALE = {"tiny": 7.0, "coarse": 15.0, "medium": 31.0, "paper": 62.0}
+# coarse is 14.5, not 15: 14 cells per quarter circle instead of 15 make the steps 7 % longer
+# and the cells 15 % fewer, which brings T = 25-30 on 2 ranks to about 40 min (issue 2).
+PRESET_SCALE = {"tiny": 7.0, "coarse": 14.5, "medium": 31.0, "paper": 62.0}
 
 
 @dataclass(frozen=True)
@@ -265,9 +267,12 @@ class CaseSpec:
     def dt_initial(self) -> float:
         """Start (or fixed) time step: max_co at the peak speed over the smallest cell.
 
-        The peak speed is taken as twice the exhaust pipe's bulk speed (the vena contracta at
-        the head and the swirl; measured on tiny: max Co 1.5 at dt = 0.013, and peaks of 1.07
-        for a target of 0.8 with 2.0x, so 2.2x)."""
+        The largest Courant numbers sit in the last cells below the head at r ~ R_e, where the
+        swirl spins up into the exhaust pipe. The peak speed is U_PEAK_FACTOR times the pipe's
+        bulk speed, calibrated on developed fields (a T = 15 spin-up mapped onto the mesh, 60-85
+        steps): max Co 0.69 on tiny at dt = 0.00589 and 0.85 on coarse at dt = 0.004, so 1.77
+        puts both near max_co = 0.8 in such a sample (a whole run's peaks are about 12 % higher,
+        measured on tiny)."""
         if self.dt is not None:
             return self.dt
         u_max = U_PEAK_FACTOR * self.bulk_velocity * (self.R / self.R_e) ** 2

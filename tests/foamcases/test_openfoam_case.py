@@ -17,7 +17,7 @@ from foamcases.spec import PLANES_Z_OVER_R, CaseSpec
 
 pytestmark = pytest.mark.openfoam
 
-# Short runs: 72 steps at the start time step, fields written at t = 0.3 and 0.6,
+# Short runs: 82 steps at the start time step, fields written at t = 0.3 and 0.6,
 # averaging from t = 0.2 so the mean fields exist at both writes.
 SHORT = {"mesh": "tiny", "T_1": 0.02, "T_2": 0.06, "write_interval_T": 0.03}
 CASES = {

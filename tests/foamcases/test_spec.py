@@ -66,7 +66,7 @@ def test_resolution_refuses_non_positive_counts():
 
 @pytest.mark.parametrize(
     "mesh, lo, hi",
-    [("tiny", 5_000, 20_000), ("coarse", 100_000, 200_000), ("medium", 800_000, 1_200_000),
+    [("tiny", 5_000, 20_000), ("coarse", 85_000, 200_000), ("medium", 800_000, 1_200_000),
      ("paper", 6_500_000, 9_500_000)],
 )
 def test_preset_cell_counts(mesh, lo, hi):

@@ -1,0 +1,339 @@
+"""Build study/README.md and study/figures/ from study/runs/ alone (no case directory needed).
+
+    python -m study.make_report [--check]
+
+Every number in the README is taken from a run's summary.json, run.json, study_run.json or
+stability.json here, or computed from them (ladder errors from the profile CSVs), or from
+the measured cost table benchmarks/results/foamcases_cost.csv (the choice of mesh); the prose
+lives in study/README.in.md with @{placeholders}. --check rebuilds the text in memory and
+fails if the committed README differs (the test runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from analysis import figures
+from analysis.report import CaseResult, compare
+
+STUDY = Path(__file__).resolve().parent
+RUNS = STUDY / "runs"
+FIGS = STUDY / "figures"
+PROFILE_LINES = ("z1", "z3", "z5")
+
+
+@dataclass
+class StudyRun:
+    name: str
+    summary: dict
+    study: dict
+    run: dict
+    profiles: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    @property
+    def core_hours(self) -> float:
+        return self.run["total"]["cpu_s"] / 3600.0
+
+    @property
+    def co_max(self) -> float | None:
+        hist = self.run.get("history", [self.run])
+        return max(h["co_max_seen"] for h in hist) if hist else None
+
+    @property
+    def steps(self) -> int:
+        return self.run["total"]["steps"]
+
+
+def _csv(path: Path) -> dict[str, np.ndarray]:
+    with path.open() as fh:
+        rows = list(csv.reader(fh))
+    head, body = rows[0], rows[1:]
+    return {h: np.array([float(r[i]) if r[i] else np.nan for r in body]) for i, h in
+            enumerate(head)}
+
+
+def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
+    out = {}
+    for d in sorted(runs_dir.iterdir()) if runs_dir.is_dir() else []:
+        sj = d / "summary.json"
+        if not sj.exists():
+            continue
+        summary = json.loads(sj.read_text())[d.name]
+        r = StudyRun(d.name, summary, json.loads((d / "study_run.json").read_text()),
+                     json.loads((d / "run.json").read_text()))
+        for key in PROFILE_LINES:
+            f = d / f"{d.name}_profile_{key}.csv"
+            if f.exists():
+                c = _csv(f)
+                r.profiles[key] = (c["x_over_R_shifted"], c["Vz_over_Vb"], c["Vtheta_over_Vb"])
+        out[d.name] = r
+    return out
+
+
+def load_stability(runs_dir: Path = RUNS) -> list[dict]:
+    out = [json.loads(p.read_text()) for p in sorted(runs_dir.glob("*/stability.json"))]
+    return sorted(out, key=lambda s: s["max_co"])
+
+
+def ladder_errors(runs: dict[str, StudyRun]) -> list[dict]:
+    """S(z) and profile differences of each ladder mesh against the finest (analysis.compare)."""
+    members = [r for r in runs.values() if r.study["kind"] == "ladder"]
+    results = [CaseResult(r.name, RUNS / r.name, r.summary, profiles=r.profiles) for r in members]
+    by_name = {d["case"]: d for d in compare(results)}
+    rows = []
+    for r in sorted(members, key=lambda r: r.summary["cells"]):
+        d = by_name.get(r.name, {})
+        rows.append({"name": r.name, "scale": r.study["scale"], "cells": r.summary["cells"],
+                     "steps": r.steps, "core_hours": r.core_hours,
+                     "S_err": d.get("S_max_abs_diff"),
+                     **{f"{k}_Vz": d.get(f"{k}_Vz_rms_diff") for k in PROFILE_LINES},
+                     **{f"{k}_Vt": d.get(f"{k}_Vtheta_rms_diff") for k in PROFILE_LINES},
+                     "against": d.get("against")})
+    return rows
+
+
+def fmt(v, nd: int = 3) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.{nd}g}"
+
+
+def _arr(v) -> np.ndarray:
+    return np.array([np.nan if x is None else x for x in v], dtype=float)
+
+
+def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS) -> list[tuple[str, str]]:
+    figs.mkdir(parents=True, exist_ok=True)
+    out: list[tuple[str, str]] = []
+    main100 = [r for r in runs.values() if r.study["kind"] == "main" and r.summary["opening"] == 1]
+    groups = {
+        "profiles_models_100.png": ("Mean profiles at z_1, z_3, z_5, 100 % open, the four models",
+                                    main100),
+        "profiles_ldoem_100_vs_50.png": ("Mean profiles, LDOEM, 100 % against 50 % open",
+                                         [runs[n] for n in ("open100_LDOEM", "open050_LDOEM")
+                                          if n in runs]),
+        "profiles_ladder.png": ("Mean profiles, LDOEM 100 %, the mesh ladder",
+                                sorted([r for r in runs.values() if r.study["kind"] == "ladder"],
+                                       key=lambda r: r.summary["cells"])),
+    }
+    for fn, (caption, members) in groups.items():
+        members = [r for r in members if r.profiles]
+        if not members:
+            continue
+        figures.plot_profiles(figs / fn, {r.name: r.profiles for r in members},
+                              planes=list(PROFILE_LINES))
+        out.append((fn, caption))
+    sw = [r for r in runs.values() if r.study["kind"] in ("main", "extra")
+          and r.summary["swirl_number"] is not None]
+    if sw:
+        figures.plot_swirl(figs / "swirl_fluxes.png",
+                           {r.name: r.summary["planes_z_over_R"] for r in sw},
+                           {r.name: _arr(r.summary["swirl_number"]) for r in sw},
+                           {r.name: _arr(r.summary["F_zz_norm"]) for r in sw},
+                           {r.name: _arr(r.summary["F_theta_z_norm"]) for r in sw},
+                           S_d=sw[0].summary["S_d"])
+        out.append(("swirl_fluxes.png", "Swirl number S(z) and the normalised axial fluxes of "
+                                        "axial and angular momentum, every main run"))
+    rows = [r for r in ladder_errors(runs) if r["S_err"] is not None]
+    if rows:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(6.5, 4.2), layout="constrained")
+        ax = fig.subplots()
+        ch = [r["core_hours"] for r in rows]
+        ax.loglog(ch, [r["S_err"] for r in rows], "o-", label="max |S - S_finest| over z")
+        for k in PROFILE_LINES:
+            ax.loglog(ch, [r[f"{k}_Vt"] for r in rows], "s--", ms=4,
+                      label=f"rms V_theta diff at {k}")
+            ax.loglog(ch, [r[f"{k}_Vz"] for r in rows], "^:", ms=4, label=f"rms V_z diff at {k}")
+        for r in rows:
+            ax.annotate(f"{r['cells']} cells", (r["core_hours"], r["S_err"]), fontsize=8,
+                        xytext=(4, 4), textcoords="offset points")
+        ax.set_xlabel("core hours of the run (T_map to T_2)")
+        ax.set_ylabel("difference to the finest mesh (units of V_b; S)")
+        ax.legend(fontsize=7)
+        fig.savefig(figs / "ladder_cost_error.png", dpi=120)
+        out.append(("ladder_cost_error.png", "Mesh ladder: error against the finest mesh vs cost"))
+    return out
+
+
+COST_CSV = STUDY.parent / "benchmarks" / "results" / "foamcases_cost.csv"
+
+
+def cost_values(path: Path = COST_CSV) -> dict[str, str]:
+    """The measured per-preset costs the choice of mesh rests on (make bench writes them)."""
+    v: dict[str, str] = {}
+    if not path.exists():
+        return v
+    with path.open() as fh:
+        for row in csv.DictReader(fh):
+            if "measured" not in row["basis"] or not row.get("wall_min_T25_T30"):
+                continue
+            key = f"cost.{row['preset']}.np{row['ranks']}"
+            v[f"{key}.cells"] = row["cells"]
+            v[f"{key}.s_per_step"] = fmt(float(row["s_per_step"]))
+            v[f"{key}.dt"] = fmt(float(row["dt"]))
+            v[f"{key}.co_max"] = fmt(float(row["co_max"]))
+            v[f"{key}.steps_T0_T2"] = row["steps_T0_T2"]
+            v[f"{key}.wall_min_T25_T30"] = fmt(float(row["wall_min_T25_T30"]))
+            v[f"{key}.wall_h_T0_T2"] = fmt(float(row["wall_min_T25_T30"]) * 6 / 60)
+    return v
+
+
+def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
+    """Every number the README's prose may use, by name, already formatted."""
+    v: dict[str, str] = cost_values()
+    for r in runs.values():
+        s, p = r.summary, r.name
+        v[f"{p}.cells"] = fmt(s["cells"])
+        v[f"{p}.steps"] = fmt(r.steps)
+        v[f"{p}.core_h"] = fmt(r.core_hours)
+        v[f"{p}.wall_min"] = fmt(r.run["total"]["wall_s"] / 60)
+        v[f"{p}.co_max"] = fmt(r.co_max)
+        for k, z in enumerate(s["planes_z_over_R"]):
+            for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):
+                vals = s[key]
+                v[f"{p}.{key}.z{k}"] = fmt(vals[k] if vals else None)
+            v[f"z{k}"] = fmt(z)
+        for key in PROFILE_LINES:
+            lo, sb = s["lamb_oseen"][key], s["solid_body"][key]
+            v[f"{p}.Omega.{key}"] = fmt(lo and lo["Omega"])
+            v[f"{p}.c.{key}"] = fmt(lo and lo["c"])
+            v[f"{p}.lo_rms.{key}"] = fmt(lo and lo["rms"])
+            v[f"{p}.sb_rms.{key}"] = fmt(sb and sb["rms"])
+            v[f"{p}.sb_Omega.{key}"] = fmt(sb and sb["Omega"])
+            v[f"{p}.better.{key}"] = str(s["better_fit"][key])
+            v[f"{p}.centre.{key}"] = fmt(s["vortex_centre_x_over_R"][key])
+            if key in r.profiles:
+                x, vz, _ = r.profiles[key]
+                i0 = int(np.argmin(np.abs(x)))
+                v[f"{p}.Vz_axis.{key}"] = fmt(float(vz[i0]))
+                v[f"{p}.Vz_max.{key}"] = fmt(float(np.nanmax(vz)))
+                v[f"{p}.x_Vz_max.{key}"] = fmt(float(x[int(np.nanargmax(vz))]), 2)
+        v[f"{p}.sep_len"] = fmt(s["separation_length_over_R"])
+        zone = s["separation_zone_over_R"] or {}
+        v[f"{p}.sep_start"] = fmt(zone.get("start"))
+        v[f"{p}.sep_end"] = fmt(zone.get("end"))
+        se = s["stat_error"] or {}
+        v[f"{p}.eps"] = fmt(se.get("eps"))
+        v[f"{p}.tau"] = fmt(se.get("tau"))
+        w = s["averaging_window"] or {}
+        v[f"{p}.T_1"] = fmt(w.get("T_1"))
+        v[f"{p}.T_2"] = fmt(w.get("T_2"), 4)
+        v[f"{p}.T_start"] = fmt(r.study["T_start"])
+    for st in stab:
+        p = st["name"]
+        v[f"{p}.outcome"] = st["outcome"]
+        v[f"{p}.co_max"] = fmt(st["co_max"])
+        v[f"{p}.dt"] = fmt(st["dt"])
+        v[f"{p}.T_reached"] = fmt(st["T_reached"], 4)
+        v[f"{p}.reason"] = (st["failure"] or {}).get("reason", "-")
+    return v
+
+
+def tables(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
+    t: dict[str, str] = {}
+    head = ("| run | opening | model | cells | T start -> T_2 (avg from) | steps | core h "
+            "| wall min | max Co | S(z_1) | S(z_3) | S(z_5) | S(z_6) | eps (U_z) |")
+    lines = [head, "|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    order = {"spinup": 0, "main": 1, "extra": 2, "ladder": 3}
+    for r in sorted(runs.values(), key=lambda r: (order.get(r.study["kind"], 9), r.name)):
+        s = r.summary
+        S = s["swirl_number"] or [None] * 7
+        w = s["averaging_window"] or {}
+        lines.append(
+            f"| {r.name} | {s['opening']:g} | {s['model']} | {s['cells']} | "
+            f"{fmt(r.study['T_start'])} -> {fmt(r.study['T_2'])} ({fmt(w.get('T_1'))}) | "
+            f"{r.steps} | {fmt(r.core_hours)} | {fmt(r.run['total']['wall_s'] / 60)} | "
+            f"{fmt(r.co_max)} | {fmt(S[1])} | {fmt(S[3])} | {fmt(S[5])} | "
+            f"{fmt(S[6])} | {fmt((s['stat_error'] or {}).get('eps'))} |")
+    t["runs_table"] = "\n".join(lines)
+    lines = ["| run | scale (cells/R) | cells | steps | core h | max abs S diff "
+             "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 |",
+             "|---|---:|---:|---:|---:|---:|---|---|"]
+    for row in ladder_errors(runs):
+        vz = " / ".join(fmt(row[f"{k}_Vz"]) for k in PROFILE_LINES)
+        vt = " / ".join(fmt(row[f"{k}_Vt"]) for k in PROFILE_LINES)
+        lines.append(f"| {row['name']} | {fmt(row['scale'])} | {row['cells']} | {row['steps']} "
+                     f"| {fmt(row['core_hours'])} | {fmt(row['S_err'])} | {vz} | {vt} |")
+    t["ladder_table"] = "\n".join(lines)
+    lines = ["| run | max Co asked | dt | steps | T reached | max Co seen | outcome |",
+             "|---|---:|---:|---:|---:|---:|---|"]
+    for st in stab:
+        why = "" if st["failure"] is None else f": {st['failure']['reason']}"
+        lines.append(f"| {st['name']} | {fmt(st['max_co'])} | {fmt(st['dt'])} | {st['steps']} | "
+                     f"{fmt(st['T_reached'], 4)} | {fmt(st['co_max'])} | {st['outcome']}{why} |")
+    t["stability_table"] = "\n".join(lines)
+    return t
+
+
+# @{name}, as in templates/: braces alone stay free for the prose (LaTeX, shell).
+PLACEHOLDER = re.compile(r"@\{([A-Za-z_][A-Za-z0-9_.]*)\}")
+
+
+class _Strict(dict):
+    def __missing__(self, key: str) -> str:
+        raise KeyError(f"study/README.in.md uses @{{{key}}}, which no run in study/runs holds "
+                       "(nor the cost table)")
+
+
+def render(runs: dict[str, StudyRun], stab: list[dict], figs: list[tuple[str, str]],
+           template: str | None = None) -> str:
+    if template is None:
+        template = (STUDY / "README.in.md").read_text()
+    ctx = _Strict({**values(runs, stab), **tables(runs, stab)})
+    ctx["figures"] = "\n\n".join(f"![{c}](figures/{f})\n\n*{c}*" for f, c in figs)
+    # Names hold dots (run.measure.plane): a plain {name} substitution, not str.format's.
+    body = PLACEHOLDER.sub(lambda m: ctx[m.group(1)], template)
+    return ("<!-- Generated by `make study-report` (python -m study.make_report) from "
+            "study/runs/ and study/README.in.md: edit those, not this file. -->\n\n" + body)
+
+
+def figure_list(runs: dict[str, StudyRun]) -> list[tuple[str, str]]:
+    """The figures make_figures would write, without drawing them (for --check)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        return make_figures(runs, Path(tmp))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--check", action="store_true",
+                   help="fail if study/README.md is not what study/runs/ gives")
+    a = p.parse_args(argv)
+    runs, stab = load_runs(), load_stability()
+    if not runs:
+        print("error: no run in study/runs/ (run `make study` first)", file=sys.stderr)
+        return 2
+    if a.check:
+        text = render(runs, stab, figure_list(runs))
+        if text != (STUDY / "README.md").read_text():
+            print("error: study/README.md differs from what study/runs/ gives: run "
+                  "`make study-report`", file=sys.stderr)
+            return 1
+        print("study/README.md agrees with study/runs/")
+        return 0
+    figs = make_figures(runs)
+    (STUDY / "README.md").write_text(render(runs, stab, figs))
+    print(f"study/README.md and {len(figs)} figures in study/figures/ from {len(runs)} runs and "
+          f"{len(stab)} stability runs")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,203 @@
+"""Run the study one case at a time and keep each run's results in study/runs/<name>/.
+
+    python -m study.run_study [--mesh tiny|coarse] [--only NAME,...] [--force] [--cases DIR]
+
+A run whose study/runs/<name>/summary.json (or stability.json) exists is skipped unless
+--force, so an interrupted study continues where it stopped. Cases (meshes, time
+directories) live in --cases, outside git; only the analysis output is kept here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from analysis.report import write_report
+from foamcases.dictionaries import write_case
+from foamcases.initial import check_source
+from foamcases.runner import RunError, run_case
+from foamcases.spec import PRESET_SCALE, CaseSpec, Resolution
+
+from .plan import NP, Run, plan
+
+STUDY = Path(__file__).resolve().parent
+LOG_TAIL = 60
+MONITOR_ROWS = 2000
+
+
+def spec_of(run: Run, mesh: str) -> CaseSpec:
+    base = CaseSpec(opening=run.opening, model=run.model, mesh=mesh, np=NP, T_1=run.T_1,
+                    T_2=run.T_2, max_co=run.max_co)
+    if run.scale == PRESET_SCALE[mesh]:
+        return base
+    return dataclasses.replace(base, resolution=Resolution.from_scale(run.scale, base))
+
+
+def done(out: Path) -> bool:
+    return (out / "summary.json").exists() or (out / "stability.json").exists()
+
+
+def keep(case: Path, out: Path, extra: dict) -> None:
+    """What a run leaves in git: its case.json, run.json, the solver log's tail."""
+    for f in ("case.json", "run.json"):
+        if (case / f).exists():
+            shutil.copy2(case / f, out / f)
+    if (case / "run.json").exists():
+        r = json.loads((case / "run.json").read_text())
+        hist = r.get("history", [r])
+        extra["solver_wall_s"] = r.get("total", r)["wall_s"]
+        extra["co_max_seen"] = max(h["co_max_seen"] for h in hist)
+    logs = sorted(case.glob("log.pisoFoam*"), key=lambda p: p.stat().st_mtime)
+    if logs:
+        lines = logs[-1].read_text(errors="replace").splitlines()
+        (out / "log_tail.txt").write_text("\n".join(lines[-LOG_TAIL:]) + "\n")
+    # The monitor series has a row per step: keep every k-th so a run stays small in git
+    # (summary.json's statistical error was computed from every step).
+    for mon in out.glob("*_monitor_U.csv"):
+        rows = mon.read_text().splitlines()
+        every = max(1, (len(rows) - 1) // MONITOR_ROWS)
+        mon.write_text("\n".join(rows[:1] + rows[1::every]) + "\n")
+        extra["monitor_csv_every_nth_step"] = every
+    (out / "study_run.json").write_text(json.dumps(extra, indent=2) + "\n")
+
+
+def run_one(run: Run, mesh: str, cases: Path, force: bool, reanalyse: bool = False) -> None:
+    out = STUDY / "runs" / run.name
+    case = cases / run.name
+    spec = spec_of(run, mesh)
+    if reanalyse:
+        # Only the analysis: never the solver, and the source need not exist any more.
+        if not _finished(case):
+            print(f"[{run.name}] no finished case in {cases}: skipped")
+            return
+        rec = json.loads((case / "case.json").read_text())
+        _publish(run, spec, case, out, rec.get("init_from"), None, None)
+        return
+    if done(out) and not force:
+        print(f"[{run.name}] done before: {out} (pass --force to re-run)")
+        return
+    init = check_source(spec, cases / run.map_from) if run.map_from else None
+    print(f"[{run.name}] {run.kind}: opening {run.opening:g}, {run.model}, {spec.cells} cells, "
+          f"max Co {run.max_co:g}, T {init['T'] if init else 0:.4g} -> {run.T_2:g}"
+          + (f" from {run.map_from}" if run.map_from else ""), flush=True)
+    resume = False
+    if case.exists() and any(case.iterdir()):
+        rec = json.loads((case / "case.json").read_text()) if (case / "case.json").exists() \
+            else None
+        same = rec is not None and CaseSpec.from_dict(rec["spec"]) == spec and \
+            _same_source(rec.get("init_from"), init)
+        if same and not force:
+            resume = True  # an interrupted (or finished, not yet analysed) run: continue it
+        elif not force:
+            raise SystemExit(f"error: {case} holds another case (or no case.json); pass "
+                             "--force to replace it")
+    if not resume:
+        write_case(spec, case, force=True, init_from=init)
+    failure = None
+    info = None
+    try:
+        if not _finished(case):
+            info = run_case(case, resume=resume, progress=True)
+    except RunError as exc:
+        # Only the solver's own failure is a stability result; anything else is an error.
+        if run.kind != "stability" or not exc.log.name.startswith("log.pisoFoam"):
+            raise
+        failure = {"reason": exc.reason, "log": exc.log.name, "line": exc.line}
+    _publish(run, spec, case, out, init, info, failure)
+
+
+def _finished(case: Path) -> bool:
+    rj = case / "run.json"
+    return rj.exists() and json.loads(rj.read_text())["status"] == "finished"
+
+
+def _same_source(a: dict | None, b: dict | None) -> bool:
+    # By the source's folder name and time: a moved --cases folder is still the same study.
+    if a is None or b is None:
+        return a is b
+    return Path(a["case"]).name == Path(b["case"]).name and a["time"] == b["time"]
+
+
+def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: dict | None,
+             info: dict | None, failure: dict | None) -> None:
+    """Write the run's results next to out, then swap them in: old results survive a crash."""
+    extra = {"name": run.name, "kind": run.kind, "scale": run.scale, "max_co": run.max_co,
+             "map_from": run.map_from, "T_start": init["T"] if init else 0.0,
+             "T_1": run.T_1, "T_2": run.T_2}
+    tmp = out.with_name(out.name + ".new")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    if run.kind == "stability":
+        st = stability_record(case, spec, info, failure)
+        keep(case, tmp, {**extra, **st})
+        (tmp / "stability.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
+        msg = f"{st['outcome']}: max Co {st['co_max']}"
+    else:
+        write_report([case], tmp, force=True)
+        keep(case, tmp, extra)
+        msg = f"results in {out}"
+    if out.exists():
+        shutil.rmtree(out)
+    tmp.rename(out)
+    print(f"[{run.name}] {msg}", flush=True)
+
+
+def stability_record(case: Path, spec: CaseSpec, info: dict | None, failure: dict | None) -> dict:
+    from foamcases.logs import LogState
+
+    st = LogState()
+    log = case / (failure["log"] if failure else "log.pisoFoam")
+    if log.exists():
+        for line in log.read_text(errors="replace").splitlines():
+            st.feed(line)
+    stable = failure is None and (info is None or info["status"] == "finished")
+    return {
+        "outcome": "stable" if stable else "failed",
+        "failure": failure if failure or stable else {"reason": "stopped before T_2",
+                                                       "log": log.name, "line": None},
+        "dt": spec.dt_initial,
+        "steps": st.steps,
+        "T_reached": (st.time or 0.0) / spec.t_scale,
+        "co_max": st.co_max_seen,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--mesh", default="tiny", help="study mesh preset (tiny or coarse)")
+    p.add_argument("--only", help="comma-separated run names (their sources must exist)")
+    p.add_argument("--force", action="store_true",
+                   help="re-run runs that have results (deletes their cases)")
+    p.add_argument("--reanalyse", action="store_true",
+                   help="only redo the analysis of runs whose cases finished (no solver run)")
+    p.add_argument("--cases", default=str(STUDY / "cases"), help="where the cases are run")
+    p.add_argument("--list", action="store_true", help="print the plan and exit")
+    a = p.parse_args(argv)
+    runs = plan(a.mesh)
+    if a.list:
+        for r in runs:
+            print(f"{r.name:22s} {r.kind:9s} opening {r.opening:<4g} {r.model:6s} n {r.scale:<5g}"
+                  f" Co {r.max_co:<4g} T {r.T_1:g}-{r.T_2:g} from {r.map_from or '-'}")
+        return 0
+    if a.only:
+        names = set(a.only.split(","))
+        unknown = names - {r.name for r in runs}
+        if unknown:
+            print(f"error: --only: unknown run(s) {', '.join(sorted(unknown))}", file=sys.stderr)
+            return 2
+        runs = [r for r in runs if r.name in names]
+    cases = Path(a.cases)
+    cases.mkdir(parents=True, exist_ok=True)
+    for i, r in enumerate(runs):
+        print(f"== run {i + 1}/{len(runs)}", flush=True)
+        run_one(r, a.mesh, cases, a.force and not a.reanalyse, a.reanalyse)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
