@@ -26,6 +26,7 @@ from .readers import (
     read_plane,
     read_probe,
     run_record,
+    sample_times,
 )
 
 PROFILE_LINES = ("z1", "z3", "z5")
@@ -82,6 +83,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         "vortex_centre_x_over_R": {k: None for k in PROFILE_LINES},
         "centre_slope": {k: None for k in PROFILE_LINES},
         "axial_vorticity_centre": {k: None for k in PROFILE_LINES},
+        "swirl_number_sem": None,
         "separation_length_over_R": None,
         "separation_zone_over_R": None,
         "stat_error": None,
@@ -119,6 +121,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
                 ftz.append(None)
                 notes[f"plane_z{k}"] = str(exc)
         s["swirl_number"], s["F_zz_norm"], s["F_theta_z_norm"] = S, fzz, ftz
+        s["swirl_number_sem"] = swirl_sampling_error(case, rec, spec, t_scale, notes)
     else:
         for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):
             notes[key] = "no mean field sampled yet (the run has not reached T_1)"
@@ -204,6 +207,34 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
     else:
         notes["cost"] = "no run.json (the case was not run with `python -m foamcases run`)"
     return result
+
+
+def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,
+                         notes: dict) -> dict | None:
+    """Standard error of the mean S per plane from the instantaneous S of the plane samples
+    written inside the averaging window (one per write interval, taken as independent: the
+    write interval is checked against the monitor point's integral time in the report)."""
+    R = spec["R"]
+    times = [t for t in sample_times(case, "planes")
+             if spec["T_1"] < float(t) / t_scale <= spec["T_2"] + 1e-9]
+    if len(times) < 3:
+        notes["swirl_number_sem"] = f"only {len(times)} plane samples in the window (need 3)"
+        return None
+    sem, mean_inst = [], []
+    for k in range(len(rec["planes_z_over_R"])):
+        vals = []
+        for t in times:
+            try:
+                p = read_plane(case, f"z{k}", t)
+                vals.append(measures.swirl_number(p.xyz, p.area, p.fields["U"], R=R))
+            except (MissingData, KeyError):
+                continue
+        v = np.array([x for x in vals if np.isfinite(x)])
+        ok = len(v) >= 3
+        sem.append(_finite(float(v.std(ddof=1) / np.sqrt(len(v)))) if ok else None)
+        mean_inst.append(_finite(float(v.mean())) if ok else None)
+    return {"sem": sem, "mean_of_samples": mean_inst, "samples": len(times),
+            "interval_T": (float(times[1]) - float(times[0])) / t_scale}
 
 
 # ---------------------------------------------------------------------------------------

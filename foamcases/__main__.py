@@ -54,6 +54,9 @@ def cmd_new(a: argparse.Namespace) -> int:
     print(f"Case {a.case_dir}: opening {spec.opening:g}, model {spec.model}, mesh "
           f"{spec.mesh_name}, {spec.cells} cells, {spec.np} rank(s)")
     init = check_source(spec, Path(a.map_from)) if a.map_from else None
+    if init and a.force and Path(init["case"]).is_relative_to(Path(a.case_dir).resolve()):
+        raise SpecError(f"--map-from {a.map_from} lies inside {a.case_dir}, which --force "
+                        "would delete")
     write_case(spec, Path(a.case_dir), force=a.force, init_from=init)
     if init:
         print(f"  starts from {init['case']} at t = {init['time']} (T = {init['T']:.4g}), "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -12,7 +13,9 @@ from .spec import CaseSpec
 
 # Parameters that fix the domain and its patches: a source must match them for
 # `mapFields -consistent` to be meaningful.
-GEOMETRY = ("R", "opening", "h", "S_d_target", "R_i", "L_c", "R_e", "L_e", "core_fraction")
+GEOMETRY = ("R", "opening", "L_c", "R_e", "L_e", "core_fraction", "V_b")
+# Derived lengths (h and R_i may be given or derived: compare what the mesh is built from).
+DERIVED = ("port_height", "inlet_radius", "z_piston")
 # Written by fieldAverage or as old-time levels: they belong to the source run, not this one.
 DROP_PREFIXES = ("UMean", "UPrime2Mean", "pMean", "pPrime2Mean", "kMean", "nutMean")
 DROP_SUFFIXES = ("_0",)
@@ -43,6 +46,8 @@ def check_source(spec: CaseSpec, src: Path) -> dict:
     src = Path(src).resolve()
     sspec, _ = read_case(src)
     diff = [k for k in GEOMETRY if getattr(sspec, k) != getattr(spec, k)]
+    diff += [k for k in DERIVED if not math.isclose(getattr(sspec, k), getattr(spec, k),
+                                                    rel_tol=1e-9)]
     if diff:
         pairs = ", ".join(f"{k} {getattr(sspec, k)} vs {getattr(spec, k)}" for k in diff)
         raise InitError(f"--map-from {src}: the source's geometry differs ({pairs}); "

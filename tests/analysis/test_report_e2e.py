@@ -119,3 +119,11 @@ def test_coarser_copy_is_compared_with_the_finer_case(report):
     assert comp["s100"]["S_max_abs_diff"] == pytest.approx(expect, rel=1e-12)
     for key in ("z1", "z3", "z5"):
         assert math.isfinite(comp["s100"][f"{key}_Vz_rms_diff"])
+
+
+def test_swirl_sampling_error_needs_three_plane_samples_in_the_window(report):
+    # Window T = 0.02..0.06 with planes written every 0.03: samples at 0.03 and 0.06 only.
+    _, _, summary = report
+    s = summary["a100"]
+    assert s["swirl_number_sem"] is None
+    assert s["notes"]["swirl_number_sem"] == "only 2 plane samples in the window (need 3)"
