@@ -194,9 +194,41 @@ def cost_values(path: Path = COST_CSV) -> dict[str, str]:
     return v
 
 
+def stability_sentence(stable: list[dict], failed: list[dict]) -> str:
+    if not stable and not failed:
+        return "No stability run yet."
+    if not failed:
+        best = max(stable, key=lambda st: st["max_co"])
+        return (f"Every Courant number tried ran stably for its flow-through time, up to a target "
+                f"of {fmt(best['max_co'])} (largest seen {fmt(best['co_max'])}): the limit "
+                "is above the range tried.")
+    first = min(failed, key=lambda st: st["max_co"])
+    if not stable:
+        return (f"Even the smallest target tried, {fmt(first['max_co'])}, failed: "
+                f"{first['failure']['reason']}.")
+    best = max((st for st in stable if st["max_co"] < first["max_co"]),
+               key=lambda st: st["max_co"], default=None)
+    if best is None:
+        return "The stable and failed targets interleave; see the table."
+    return (f"The largest stable target was {fmt(best['max_co'])} (largest Courant number seen "
+            f"{fmt(best['co_max'])}, dt = {fmt(best['dt'])}); at {fmt(first['max_co'])} the run "
+            f"failed at T = {fmt(first['T_reached'], 4)}: {first['failure']['reason']}.")
+
+
+def axial_shape(ratio: float) -> str:
+    """Mean V_z on the vortex axis over its largest value on the profile line."""
+    if ratio >= 0.97:
+        return "jet-like"
+    if ratio < 0.9:
+        return "wake-like"
+    return "flat"
+
+
 def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
     """Every number the README's prose may use, by name, already formatted."""
     v: dict[str, str] = cost_values()
+    if runs:
+        v["S_d"] = fmt(next(iter(runs.values())).summary["S_d"])
     for r in runs.values():
         s, p = r.summary, r.name
         v[f"{p}.cells"] = fmt(s["cells"])
@@ -224,6 +256,23 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
                 v[f"{p}.Vz_axis.{key}"] = fmt(float(vz[i0]))
                 v[f"{p}.Vz_max.{key}"] = fmt(float(np.nanmax(vz)))
                 v[f"{p}.x_Vz_max.{key}"] = fmt(float(x[int(np.nanargmax(vz))]), 2)
+                ratio = round(float(vz[i0]) / float(np.nanmax(vz)), 2)  # as printed
+                v[f"{p}.Vz_axis_ratio.{key}"] = fmt(ratio, 2)
+                v[f"{p}.axial_shape.{key}"] = axial_shape(ratio)
+        sem = (s.get("swirl_number_sem") or {}).get("sem") or [None] * len(s["planes_z_over_R"])
+        for k, e in enumerate(sem):
+            v[f"{p}.S_sem.z{k}"] = fmt(e, 2)
+        S = s["swirl_number"]
+        if S and S[1] and S[6] is not None:
+            v[f"{p}.S_ratio_61"] = fmt(S[6] / S[1], 2)
+        tail = (RUNS / p / "log_tail.txt")
+        text = tail.read_text() if tail.exists() else ""
+        ks = re.findall(r"bounding k, min: \S+ max: (\S+) average: (\S+)", text)
+        if ks:
+            v[f"{p}.k_max_last"], v[f"{p}.k_avg_last"] = (fmt(float(x)) for x in ks[-1])
+        cs = re.findall(r"Ck = (\S+), Ce = (\S+)", text)
+        if cs:
+            v[f"{p}.Ck_last"], v[f"{p}.Ce_last"] = (fmt(float(x), 2) for x in cs[-1])
         v[f"{p}.sep_len"] = fmt(s["separation_length_over_R"])
         zone = s["separation_zone_over_R"] or {}
         v[f"{p}.sep_start"] = fmt(zone.get("start"))
@@ -235,6 +284,52 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         v[f"{p}.T_1"] = fmt(w.get("T_1"))
         v[f"{p}.T_2"] = fmt(w.get("T_2"), 4)
         v[f"{p}.T_start"] = fmt(r.study["T_start"])
+    # Spread of S between the four models at 100 % open, against the largest sampling error.
+    models = [r for r in runs.values() if r.study["kind"] == "main" and r.summary["opening"] == 1
+              and r.summary["swirl_number"]]
+    others = [m for m in models if m.summary["model"] != "DOEM"]
+    if len(others) > 1:
+        for k in range(len(others[0].summary["planes_z_over_R"])):
+            vals = [m.summary["swirl_number"][k] for m in others]
+            if all(x is not None for x in vals):
+                v[f"models100_noDOEM.S_spread.z{k}"] = fmt(max(vals) - min(vals), 2)
+    taus = [r.summary["stat_error"]["tau"] for r in runs.values() if r.summary["stat_error"]]
+    if taus:
+        v["tau_max"] = fmt(max(taus), 2)
+    if len(models) > 1:
+        for k in range(len(models[0].summary["planes_z_over_R"])):
+            vals = [m.summary["swirl_number"][k] for m in models]
+            sems = [((m.summary.get("swirl_number_sem") or {}).get("sem") or [None] * 7)[k]
+                    for m in models]
+            if all(x is not None for x in vals):
+                v[f"models100.S_spread.z{k}"] = fmt(max(vals) - min(vals), 2)
+                hi = max(models, key=lambda m: m.summary["swirl_number"][k])
+                lo = min(models, key=lambda m: m.summary["swirl_number"][k])
+                v[f"models100.S_max_model.z{k}"] = hi.summary["model"]
+                v[f"models100.S_min_model.z{k}"] = lo.summary["model"]
+            if all(e is not None for e in sems):
+                v[f"models100.S_sem_max.z{k}"] = fmt(max(sems), 2)
+    for row in ladder_errors(runs):
+        q = f"ladder.{row['name']}"
+        v[f"{q}.S_err"] = fmt(row["S_err"], 2)
+        v[f"{q}.core_h"] = fmt(row["core_hours"], 2)
+        v[f"{q}.cells"] = fmt(row["cells"])
+        for k in PROFILE_LINES:
+            v[f"{q}.Vz.{k}"] = fmt(row[f"{k}_Vz"], 2)
+            v[f"{q}.Vt.{k}"] = fmt(row[f"{k}_Vt"], 2)
+    stable = [st for st in stab if st["outcome"] == "stable"]
+    failed = [st for st in stab if st["outcome"] != "stable"]
+    if stable:
+        best = max(stable, key=lambda st: st["max_co"])
+        v["stab.largest_stable.asked"] = fmt(best["max_co"])
+        v["stab.largest_stable.seen"] = fmt(best["co_max"])
+        v["stab.largest_stable.dt"] = fmt(best["dt"])
+    if failed:
+        first = min(failed, key=lambda st: st["max_co"])
+        v["stab.first_failed.asked"] = fmt(first["max_co"])
+        v["stab.first_failed.reason"] = first["failure"]["reason"]
+        v["stab.first_failed.T"] = fmt(first["T_reached"], 4)
+    v["stab.summary"] = stability_sentence(stable, failed)
     for st in stab:
         p = st["name"]
         v[f"{p}.outcome"] = st["outcome"]
