@@ -317,6 +317,24 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         for k in PROFILE_LINES:
             v[f"{q}.Vz.{k}"] = fmt(row[f"{k}_Vz"], 2)
             v[f"{q}.Vt.{k}"] = fmt(row[f"{k}_Vt"], 2)
+    rows = ladder_errors(runs)
+    if rows:
+        finest = max(rows, key=lambda r: r["cells"])
+        v["ladder.finest"] = finest["name"]
+        for tol in (0.005, 0.01, 0.02, 0.05):
+            ok = [r for r in rows if r["S_err"] is not None and r["S_err"] <= tol]
+            best = min(ok, key=lambda r: r["core_hours"]) if ok else None
+            v[f"ladder.cheapest_for_S.{tol:g}"] = (
+                f"{best['name']} ({best['cells']} cells, {fmt(best['core_hours'], 2)} core h)"
+                if best else f"none coarser than {finest['name']}")
+        for tol in (0.02, 0.05, 0.1):
+            ok = [r for r in rows if r["S_err"] is not None and all(
+                r[f"{k}_{c}"] is not None and r[f"{k}_{c}"] <= tol
+                for k in PROFILE_LINES for c in ("Vz", "Vt"))]
+            best = min(ok, key=lambda r: r["core_hours"]) if ok else None
+            v[f"ladder.cheapest_for_profiles.{tol:g}"] = (
+                f"{best['name']} ({best['cells']} cells, {fmt(best['core_hours'], 2)} core h)"
+                if best else f"none coarser than {finest['name']}")
     stable = [st for st in stab if st["outcome"] == "stable"]
     failed = [st for st in stab if st["outcome"] != "stable"]
     if stable:
