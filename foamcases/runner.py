@@ -216,6 +216,13 @@ def run_solver(
                         st.dt or spec.dt_initial)
 
 
+def _decomposed(case: Path, np_: int) -> bool:
+    """Every rank's mesh is there (a finished decomposePar)."""
+    log = case / "log.decomposePar"
+    meshes = all((case / f"processor{i}/constant/polyMesh/owner").exists() for i in range(np_))
+    return meshes and log.exists() and "\nEnd" in log.read_text()
+
+
 def check_mesh(case: Path, log_fn: Callable[[str], None]) -> int:
     log = _run_simple(case, "checkMesh", ["checkMesh"], log_fn)
     text = log.read_text()
@@ -252,8 +259,9 @@ def run_case(
     init = record.get("init_from")
     if init and not is_mapped(case):
         map_fields(case, init, _run_simple, log_fn)
-    if spec.np > 1 and not (case / "processor0").exists():
-        _run_simple(case, "decomposePar", ["decomposePar"], log_fn)
+    if spec.np > 1 and not _decomposed(case, spec.np):
+        # -force: a decomposition left half-done by an interrupted run is redone, not reused.
+        _run_simple(case, "decomposePar", ["decomposePar", "-force"], log_fn)
     res = run_solver(case, spec, progress=progress, log_fn=log_fn)
     if spec.np > 1:
         _run_simple(case, "reconstructPar", ["reconstructPar", "-newTimes"], log_fn)

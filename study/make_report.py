@@ -181,13 +181,13 @@ def cost_values(path: Path = COST_CSV) -> dict[str, str]:
         return v
     with path.open() as fh:
         for row in csv.DictReader(fh):
-            if "measured" not in row["basis"] or not row.get("wall_min_T25_T30"):
+            if not row.get("wall_min_T25_T30"):
                 continue
             key = f"cost.{row['preset']}.np{row['ranks']}"
             v[f"{key}.cells"] = row["cells"]
             v[f"{key}.s_per_step"] = fmt(float(row["s_per_step"]))
             v[f"{key}.dt"] = fmt(float(row["dt"]))
-            v[f"{key}.co_max"] = fmt(float(row["co_max"]))
+            v[f"{key}.co_max"] = fmt(float(row["co_max"])) if row["co_max"] else "n/a"
             v[f"{key}.steps_T0_T2"] = row["steps_T0_T2"]
             v[f"{key}.wall_min_T25_T30"] = fmt(float(row["wall_min_T25_T30"]))
             v[f"{key}.wall_h_T0_T2"] = fmt(float(row["wall_min_T25_T30"]) * 6 / 60)
@@ -248,7 +248,8 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
             v[f"{p}.lo_rms.{key}"] = fmt(lo and lo["rms"])
             v[f"{p}.sb_rms.{key}"] = fmt(sb and sb["rms"])
             v[f"{p}.sb_Omega.{key}"] = fmt(sb and sb["Omega"])
-            v[f"{p}.better.{key}"] = str(s["better_fit"][key])
+            v[f"{p}.better.{key}"] = {"lamb_oseen": "Lamb-Oseen", "solid_body": "solid-body"}.get(
+                s["better_fit"][key], "n/a")
             v[f"{p}.centre.{key}"] = fmt(s["vortex_centre_x_over_R"][key])
             if key in r.profiles:
                 x, vz, _ = r.profiles[key]
@@ -273,6 +274,7 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         cs = re.findall(r"Ck = (\S+), Ce = (\S+)", text)
         if cs:
             v[f"{p}.Ck_last"], v[f"{p}.Ce_last"] = (fmt(float(x), 2) for x in cs[-1])
+            v[f"{p}.Ce_OEM_over_Ce"] = fmt(0.93 / float(cs[-1][1]), 2)  # OEM's Ce = 0.93
         v[f"{p}.sep_len"] = fmt(s["separation_length_over_R"])
         zone = s["separation_zone_over_R"] or {}
         v[f"{p}.sep_start"] = fmt(zone.get("start"))
@@ -293,6 +295,10 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
             vals = [m.summary["swirl_number"][k] for m in others]
             if all(x is not None for x in vals):
                 v[f"models100_noDOEM.S_spread.z{k}"] = fmt(max(vals) - min(vals), 2)
+            sems = [((m.summary.get("swirl_number_sem") or {}).get("sem") or [None] * 7)[k]
+                    for m in others]
+            if all(e is not None for e in sems):
+                v[f"models100_noDOEM.S_sem_max.z{k}"] = fmt(max(sems), 2)
     taus = [r.summary["stat_error"]["tau"] for r in runs.values() if r.summary["stat_error"]]
     if taus:
         v["tau_max"] = fmt(max(taus), 2)
@@ -309,6 +315,9 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
                 v[f"models100.S_min_model.z{k}"] = lo.summary["model"]
             if all(e is not None for e in sems):
                 v[f"models100.S_sem_max.z{k}"] = fmt(max(sems), 2)
+                if all(x is not None for x in vals):
+                    v[f"models100.S_spread_over_sem.z{k}"] = fmt(
+                        (max(vals) - min(vals)) / max(sems), 2)
     for row in ladder_errors(runs):
         q = f"ladder.{row['name']}"
         v[f"{q}.S_err"] = fmt(row["S_err"], 2)

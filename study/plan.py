@@ -28,7 +28,7 @@ LADDERS = {
 T_1_LADDER = 17.5
 T_2_LADDER = 21.0
 # Courant numbers tried on the hard case (50 % open), one flow-through time each.
-STABILITY_CO = (1.0, 1.5, 2.0, 3.0, 5.0, 8.0, 12.0)
+STABILITY_CO = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0)  # 5 is the largest max_co CaseSpec takes
 T_STAB = 1.0
 
 
