@@ -79,6 +79,11 @@ def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
     return out
 
 
+def load_failures(runs_dir: Path = RUNS) -> list[dict]:
+    """Runs whose solver failed (diverged): a result of the study, not an error."""
+    return [json.loads(p.read_text()) for p in sorted(runs_dir.glob("*/failure.json"))]
+
+
 def load_stability(runs_dir: Path = RUNS) -> list[dict]:
     out = [json.loads(p.read_text()) for p in sorted(runs_dir.glob("*/stability.json"))]
     return sorted(out, key=lambda s: s["max_co"])
@@ -357,6 +362,11 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         v["stab.first_failed.reason"] = first["failure"]["reason"]
         v["stab.first_failed.T"] = fmt(first["T_reached"], 4)
     v["stab.summary"] = stability_sentence(stable, failed)
+    for f in load_failures():
+        v[f"{f['name']}.failure.reason"] = f["failure"]["reason"]
+        v[f"{f['name']}.failure.T"] = fmt(f["T_reached"], 4)
+        v[f"{f['name']}.failure.co_max"] = fmt(f["co_max"])
+        v[f"{f['name']}.failure.log_line"] = str(f["failure"]["line"])
     for st in stab:
         p = st["name"]
         v[f"{p}.outcome"] = st["outcome"]
@@ -400,6 +410,14 @@ def tables(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         lines.append(f"| {st['name']} | {fmt(st['max_co'])} | {fmt(st['dt'])} | {st['steps']} | "
                      f"{fmt(st['T_reached'], 4)} | {fmt(st['co_max'])} | {st['outcome']}{why} |")
     t["stability_table"] = "\n".join(lines)
+    lines = ["| run | model | opening | T reached | max Co seen | reason (log:line) |",
+             "|---|---|---:|---:|---:|---|"]
+    for f in load_failures():
+        lines.append(f"| {f['name']} | {f['name'].split('_')[-1]} | "
+                     f"{'0.5' if 'open050' in f['name'] else '1'} | {fmt(f['T_reached'], 4)} | "
+                     f"{fmt(f['co_max'])} | {f['failure']['reason']} "
+                     f"({f['failure']['log']}:{f['failure']['line']}) |")
+    t["failures_table"] = "\n".join(lines) if len(lines) > 2 else "No run failed."
     return t
 
 

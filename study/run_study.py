@@ -38,7 +38,7 @@ def spec_of(run: Run, mesh: str) -> CaseSpec:
 
 
 def done(out: Path) -> bool:
-    return (out / "summary.json").exists() or (out / "stability.json").exists()
+    return any((out / f).exists() for f in ("summary.json", "stability.json", "failure.json"))
 
 
 def keep(case: Path, out: Path, extra: dict) -> None:
@@ -103,9 +103,11 @@ def run_one(run: Run, mesh: str, cases: Path, force: bool, reanalyse: bool = Fal
         if not _finished(case):
             info = run_case(case, resume=resume, progress=True)
     except RunError as exc:
-        # Only the solver's own failure is a stability result; anything else is an error.
-        if run.kind != "stability" or not exc.log.name.startswith("log.pisoFoam"):
+        # The solver's own failure (divergence) is a result of the study, recorded and shown;
+        # anything else (mesh, mapping, set-up) is an error that stops the study.
+        if run.kind == "spinup" or not exc.log.name.startswith("log.pisoFoam"):
             raise
+        print(f"[{run.name}] the solver failed: {exc}", flush=True)
         failure = {"reason": exc.reason, "log": exc.log.name, "line": exc.line}
     _publish(run, spec, case, out, init, info, failure)
 
@@ -132,7 +134,12 @@ def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: dict | None,
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)
-    if run.kind == "stability":
+    if run.kind != "stability" and failure is not None:
+        st = stability_record(case, spec, info, failure)
+        keep(case, tmp, {**extra, **st})
+        (tmp / "failure.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
+        msg = f"failed at T = {st['T_reached']:.4g}: {failure['reason']}"
+    elif run.kind == "stability":
         st = stability_record(case, spec, info, failure)
         keep(case, tmp, {**extra, **st})
         (tmp / "stability.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
