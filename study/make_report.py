@@ -114,12 +114,21 @@ def fmt(v, nd: int = 3) -> str:
     return f"{v:.{nd}g}"
 
 
+def _sem(summary: dict) -> list:
+    """Standard error of S per plane (None where the analysis had too few samples)."""
+    n = len(summary["planes_z_over_R"])
+    return (summary.get("swirl_number_sem") or {}).get("sem") or [None] * n
+
+
 def _arr(v) -> np.ndarray:
     return np.array([np.nan if x is None else x for x in v], dtype=float)
 
 
-def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS) -> list[tuple[str, str]]:
-    figs.mkdir(parents=True, exist_ok=True)
+def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS,
+                 draw: bool = True) -> list[tuple[str, str]]:
+    """The figures (file, caption) of the report; with draw, also written into figs."""
+    if draw:
+        figs.mkdir(parents=True, exist_ok=True)
     out: list[tuple[str, str]] = []
     main100 = [r for r in runs.values() if r.study["kind"] == "main" and r.summary["opening"] == 1]
     groups = {
@@ -136,22 +145,24 @@ def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS) -> list[tuple[str
         members = [r for r in members if r.profiles]
         if not members:
             continue
-        figures.plot_profiles(figs / fn, {r.name: r.profiles for r in members},
-                              planes=list(PROFILE_LINES))
+        if draw:
+            figures.plot_profiles(figs / fn, {r.name: r.profiles for r in members},
+                                  planes=list(PROFILE_LINES))
         out.append((fn, caption))
     sw = [r for r in runs.values() if r.study["kind"] in ("main", "extra")
           and r.summary["swirl_number"] is not None]
-    if sw:
+    if sw and draw:
         figures.plot_swirl(figs / "swirl_fluxes.png",
                            {r.name: r.summary["planes_z_over_R"] for r in sw},
                            {r.name: _arr(r.summary["swirl_number"]) for r in sw},
                            {r.name: _arr(r.summary["F_zz_norm"]) for r in sw},
                            {r.name: _arr(r.summary["F_theta_z_norm"]) for r in sw},
                            S_d=sw[0].summary["S_d"])
+    if sw:
         out.append(("swirl_fluxes.png", "Swirl number S(z) and the normalised axial fluxes of "
                                         "axial and angular momentum, every main run"))
     rows = [r for r in ladder_errors(runs) if r["S_err"] is not None]
-    if rows:
+    if rows and draw:
         import matplotlib
 
         matplotlib.use("Agg")
@@ -172,6 +183,7 @@ def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS) -> list[tuple[str
         ax.set_ylabel("difference to the finest mesh (units of V_b; S)")
         ax.legend(fontsize=7)
         fig.savefig(figs / "ladder_cost_error.png", dpi=120)
+    if rows:
         out.append(("ladder_cost_error.png", "Mesh ladder: error against the finest mesh vs cost"))
     return out
 
@@ -265,8 +277,7 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
                 ratio = round(float(vz[i0]) / float(np.nanmax(vz)), 2)  # as printed
                 v[f"{p}.Vz_axis_ratio.{key}"] = fmt(ratio, 2)
                 v[f"{p}.axial_shape.{key}"] = axial_shape(ratio)
-        sem = (s.get("swirl_number_sem") or {}).get("sem") or [None] * len(s["planes_z_over_R"])
-        for k, e in enumerate(sem):
+        for k, e in enumerate(_sem(s)):
             v[f"{p}.S_sem.z{k}"] = fmt(e, 2)
         S = s["swirl_number"]
         if S and S[1] and S[6] is not None:
@@ -300,8 +311,7 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
             vals = [m.summary["swirl_number"][k] for m in others]
             if all(x is not None for x in vals):
                 v[f"models100_noDOEM.S_spread.z{k}"] = fmt(max(vals) - min(vals), 2)
-            sems = [((m.summary.get("swirl_number_sem") or {}).get("sem") or [None] * 7)[k]
-                    for m in others]
+            sems = [_sem(m.summary)[k] for m in others]
             if all(e is not None for e in sems):
                 v[f"models100_noDOEM.S_sem_max.z{k}"] = fmt(max(sems), 2)
     taus = [r.summary["stat_error"]["tau"] for r in runs.values() if r.summary["stat_error"]]
@@ -310,8 +320,7 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
     if len(models) > 1:
         for k in range(len(models[0].summary["planes_z_over_R"])):
             vals = [m.summary["swirl_number"][k] for m in models]
-            sems = [((m.summary.get("swirl_number_sem") or {}).get("sem") or [None] * 7)[k]
-                    for m in models]
+            sems = [_sem(m.summary)[k] for m in models]
             if all(x is not None for x in vals):
                 v[f"models100.S_spread.z{k}"] = fmt(max(vals) - min(vals), 2)
                 hi = max(models, key=lambda m: m.summary["swirl_number"][k])
@@ -443,14 +452,6 @@ def render(runs: dict[str, StudyRun], stab: list[dict], figs: list[tuple[str, st
             "study/runs/ and study/README.in.md: edit those, not this file. -->\n\n" + body)
 
 
-def figure_list(runs: dict[str, StudyRun]) -> list[tuple[str, str]]:
-    """The figures make_figures would write, without drawing them (for --check)."""
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as tmp:
-        return make_figures(runs, Path(tmp))
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--check", action="store_true",
@@ -461,7 +462,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: no run in study/runs/ (run `make study` first)", file=sys.stderr)
         return 2
     if a.check:
-        text = render(runs, stab, figure_list(runs))
+        text = render(runs, stab, make_figures(runs, draw=False))
         if text != (STUDY / "README.md").read_text():
             print("error: study/README.md differs from what study/runs/ gives: run "
                   "`make study-report`", file=sys.stderr)

@@ -46,11 +46,6 @@ def keep(case: Path, out: Path, extra: dict) -> None:
     for f in ("case.json", "run.json"):
         if (case / f).exists():
             shutil.copy2(case / f, out / f)
-    if (case / "run.json").exists():
-        r = json.loads((case / "run.json").read_text())
-        hist = r.get("history", [r])
-        extra["solver_wall_s"] = r.get("total", r)["wall_s"]
-        extra["co_max_seen"] = max(h["co_max_seen"] for h in hist)
     logs = sorted(case.glob("log.pisoFoam*"), key=lambda p: p.stat().st_mtime)
     if logs:
         lines = logs[-1].read_text(errors="replace").splitlines()
