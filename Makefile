@@ -57,13 +57,13 @@ bench: setup
 	$(VPY) benchmarks/lesmodels_bench.py
 	$(VPY) benchmarks/hrsph_speed_error.py
 
-# The LES study (study/README.md). From scratch it takes hours on 2 cores (about 1.5 h on the
-# tiny study mesh, far more on coarse): every run shows its progress and is kept in study/runs/
-# as soon as it ends. STUDY_MESH=coarse runs the same plan on the coarse preset.
-STUDY_MESH ?= tiny
+# The LES study (study/README.md). From scratch it takes hours on 2 cores (about 6 h for the
+# coarse study, 1.5 h for STUDY_MESH=tiny): every run shows its progress and is kept in
+# study/runs/<mesh>/ as soon as it ends.
+STUDY_MESH ?= coarse
 STUDY_CASES ?= study/cases
 study: setup
-	@echo "make study: re-runs every study run from scratch (hours); make study-resume continues"
+	@echo "make study: re-runs every $(STUDY_MESH) study run from scratch (hours); make study-resume continues"
 	$(VPY) -m study.run_study --mesh $(STUDY_MESH) --cases $(STUDY_CASES) --force
 	$(MAKE) study-report
 

@@ -314,6 +314,26 @@ def statistical_error(
     return float(np.sqrt(2.0 * tau / (T2 - T1)) * sigma / abs(mean)), tau
 
 
+def mean_standard_error(samples: ArrayLike, r1_max: float = 0.9) -> tuple[float, float]:
+    """Standard error of the mean of a short series of samples, and its lag-1 correlation r1.
+
+    sem = s / sqrt(n) * sqrt((1 + r1) / (1 - r1)): the variance of the mean of an AR(1)
+    series of lag-1 correlation r1 (large n), so samples taken closer than their correlation
+    time do not make the error look smaller than it is. r1 is estimated from the samples and
+    clipped to [0, r1_max]: a negative estimate (noise in a short series) is not taken as a
+    gain. Needs at least 3 samples.
+    """
+    v = np.asarray(samples, dtype=float)
+    if v.size < 3:
+        raise ValueError(f"need at least 3 samples, got {v.size}")
+    d = v - v.mean()
+    den = float(np.sum(d * d))
+    r1 = float(np.sum(d[1:] * d[:-1]) / den) if den > 0.0 else 0.0
+    r1c = min(max(r1, 0.0), r1_max)
+    sem = float(v.std(ddof=1) / np.sqrt(v.size) * np.sqrt((1.0 + r1c) / (1.0 - r1c)))
+    return sem, r1
+
+
 # --- separation along the wall --------------------------------------------------------
 
 

@@ -84,6 +84,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         "centre_slope": {k: None for k in PROFILE_LINES},
         "axial_vorticity_centre": {k: None for k in PROFILE_LINES},
         "swirl_number_sem": None,
+        "nut_over_nu": None,  # area mean of the averaged subgrid viscosity per plane / nu
         "separation_length_over_R": None,
         "separation_zone_over_R": None,
         "stat_error": None,
@@ -107,11 +108,14 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
 
     # -- planes: S(z) and fluxes from the mean field
     if t_mean is not None:
-        S, fzz, ftz = [], [], []
+        S, fzz, ftz, nut = [], [], [], []
         for k in range(len(rec["planes_z_over_R"])):
             try:
                 p = read_plane(case, f"z{k}", t_mean)
                 U = p.fields["UMean"]
+                if "nutMean" in p.fields:  # the subgrid viscosity the model carried
+                    nut.append(_finite(float(np.sum(p.fields["nutMean"] * p.area)
+                                             / np.sum(p.area) / der["nu"])))
                 S.append(_finite(measures.swirl_number(p.xyz, p.area, U, R=R)))
                 fzz.append(_finite(measures.flux_zz_norm(p.xyz, p.area, U, R=R, V_b=V_b)))
                 ftz.append(_finite(measures.flux_thetaz_norm(p.xyz, p.area, U, R=R, V_b=V_b)))
@@ -121,6 +125,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
                 ftz.append(None)
                 notes[f"plane_z{k}"] = str(exc)
         s["swirl_number"], s["F_zz_norm"], s["F_theta_z_norm"] = S, fzz, ftz
+        s["nut_over_nu"] = nut if len(nut) == len(S) else None
         s["swirl_number_sem"] = swirl_sampling_error(case, rec, spec, t_scale, notes)
     else:
         for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):
@@ -220,7 +225,7 @@ def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,
     if len(times) < 3:
         notes["swirl_number_sem"] = f"only {len(times)} plane samples in the window (need 3)"
         return None
-    sem, mean_inst = [], []
+    sem, mean_inst, r1s = [], [], []
     for k in range(len(rec["planes_z_over_R"])):
         vals = []
         for t in times:
@@ -231,10 +236,12 @@ def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,
                 continue
         v = np.array([x for x in vals if np.isfinite(x)])
         ok = len(v) >= 3
-        sem.append(_finite(float(v.std(ddof=1) / np.sqrt(len(v)))) if ok else None)
+        e, r1 = measures.mean_standard_error(v) if ok else (None, None)
+        sem.append(_finite(e) if ok else None)
+        r1s.append(_finite(r1) if ok else None)
         mean_inst.append(_finite(float(v.mean())) if ok else None)
-    return {"sem": sem, "mean_of_samples": mean_inst, "samples": len(times),
-            "interval_T": (float(times[1]) - float(times[0])) / t_scale}
+    return {"sem": sem, "lag1_correlation": r1s, "mean_of_samples": mean_inst,
+            "samples": len(times), "interval_T": (float(times[1]) - float(times[0])) / t_scale}
 
 
 # ---------------------------------------------------------------------------------------

@@ -66,7 +66,7 @@ def cmd_new(a: argparse.Namespace) -> int:
           f" L_c = {d['L_c']:g} R")
     print(f"  endTime t = {spec.end_time:g} (T_2 = {spec.T_2:g}), averaging from t = "
           f"{spec.start_average:g} (T_1 = {spec.T_1:g}), dt0 = {spec.dt_initial:.3g}, "
-          f"about {spec.steps_estimate} steps")
+          f"about {spec.steps_from(float(init['time']) if init else 0.0)} steps")
     print(f"  written; run with: python -m foamcases run {a.case_dir}   "
           f"(or: cd {a.case_dir} && ./Allrun)")
     return 0

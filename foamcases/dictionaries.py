@@ -161,7 +161,7 @@ def inlet_u(spec: CaseSpec, centres=None) -> str:
     return "\n".join("        " + s for s in lines)
 
 
-def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
+def template_values(spec: CaseSpec, case_name: str, t_start: float = 0.0) -> dict[str, object]:
     m = les_model(spec.model)
     libs = ""
     if m.own_library:
@@ -212,11 +212,11 @@ def template_values(spec: CaseSpec, case_name: str) -> dict[str, object]:
         "k_init": f"{max(k_inlet, 1e-8):.6g}",
         "k_inlet": f"{k_inlet:.6g}",
         "cells": spec.cells,
-        "steps": spec.steps_estimate,
+        "steps": spec.steps_from(t_start),
     }
     vals.update(blockmesh_fields(spec))
     # Cluster estimate, from benchmarks/foamcases_cost.md (core seconds per cell-step).
-    core_s = spec.cells * spec.steps_estimate * CORE_SECONDS_PER_CELL_STEP
+    core_s = spec.cells * spec.steps_from(t_start) * CORE_SECONDS_PER_CELL_STEP
     hours = core_s / 3600.0
     wall_h = max(1.0, 1.5 * hours / spec.np)
     vals["core_hours"] = f"{hours:.3g}"
@@ -268,7 +268,8 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
                 "(which deletes it)"
             )
         shutil.rmtree(case_dir)
-    values = template_values(spec, case_dir.name)
+    values = template_values(spec, case_dir.name,
+                             float(init_from["time"]) if init_from else 0.0)
     values["map_step"] = map_step(init_from)
     case_dir.mkdir(parents=True, exist_ok=True)
     for rel in DICTIONARIES:

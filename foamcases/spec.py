@@ -282,7 +282,11 @@ class CaseSpec:
 
     @property
     def steps_estimate(self) -> int:
-        return math.ceil(self.end_time / self.dt_initial)
+        return self.steps_from(0.0)
+
+    def steps_from(self, t_start: float) -> int:
+        """Steps from t_start (a mapped case's first time) to endTime."""
+        return max(0, math.ceil((self.end_time - t_start) / self.dt_initial - 1e-9))
 
     def derived(self) -> dict[str, float | int]:
         return {

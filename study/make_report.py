@@ -3,10 +3,12 @@
     python -m study.make_report [--check]
 
 Every number in the README is taken from a run's summary.json, run.json, study_run.json or
-stability.json here, or computed from them (ladder errors from the profile CSVs), or from
-the measured cost table benchmarks/results/foamcases_cost.csv (the choice of mesh); the prose
-lives in study/README.in.md with @{placeholders}. --check rebuilds the text in memory and
-fails if the committed README differs (the test runs it).
+stability.json in study/runs/<mesh>/<name>/, or computed from them (ladder errors from the
+profile CSVs), or from the measured cost table benchmarks/results/foamcases_cost.csv (the
+choice of mesh); the prose lives in study/README.in.md with @{placeholders}, named
+@{<mesh>.<run>.<measure>} (or @{cost.*}, @{S_d}, @{z<k>} for what all meshes share).
+--check rebuilds the text in memory and fails if the committed README differs (the test
+runs it).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ PROFILE_LINES = ("z1", "z3", "z5")
 @dataclass
 class StudyRun:
     name: str
+    dir: Path
     summary: dict
     study: dict
     run: dict
@@ -52,6 +55,10 @@ class StudyRun:
     def steps(self) -> int:
         return self.run["total"]["steps"]
 
+    @property
+    def in_ladder(self) -> bool:
+        return self.study["kind"] == "ladder" or bool(self.study.get("in_ladder"))
+
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
     with path.open() as fh:
@@ -68,7 +75,7 @@ def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
         if not sj.exists():
             continue
         summary = json.loads(sj.read_text())[d.name]
-        r = StudyRun(d.name, summary, json.loads((d / "study_run.json").read_text()),
+        r = StudyRun(d.name, d, summary, json.loads((d / "study_run.json").read_text()),
                      json.loads((d / "run.json").read_text()))
         for key in PROFILE_LINES:
             f = d / f"{d.name}_profile_{key}.csv"
@@ -91,8 +98,8 @@ def load_stability(runs_dir: Path = RUNS) -> list[dict]:
 
 def ladder_errors(runs: dict[str, StudyRun]) -> list[dict]:
     """S(z) and profile differences of each ladder mesh against the finest (analysis.compare)."""
-    members = [r for r in runs.values() if r.study["kind"] == "ladder"]
-    results = [CaseResult(r.name, RUNS / r.name, r.summary, profiles=r.profiles) for r in members]
+    members = [r for r in runs.values() if r.in_ladder]
+    results = [CaseResult(r.name, r.dir, r.summary, profiles=r.profiles) for r in members]
     by_name = {d["case"]: d for d in compare(results)}
     rows = []
     for r in sorted(members, key=lambda r: r.summary["cells"]):
@@ -138,7 +145,7 @@ def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS,
                                          [runs[n] for n in ("open100_LDOEM", "open050_LDOEM")
                                           if n in runs]),
         "profiles_ladder.png": ("Mean profiles, LDOEM 100 %, the mesh ladder",
-                                sorted([r for r in runs.values() if r.study["kind"] == "ladder"],
+                                sorted([r for r in runs.values() if r.in_ladder],
                                        key=lambda r: r.summary["cells"])),
     }
     for fn, (caption, members) in groups.items():
@@ -241,9 +248,9 @@ def axial_shape(ratio: float) -> str:
     return "flat"
 
 
-def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
-    """Every number the README's prose may use, by name, already formatted."""
-    v: dict[str, str] = cost_values()
+def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -> dict[str, str]:
+    """Every number of one mesh's study the README's prose may use, by name, formatted."""
+    v: dict[str, str] = {}
     if runs:
         v["S_d"] = fmt(next(iter(runs.values())).summary["S_d"])
     for r in runs.values():
@@ -282,7 +289,7 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         S = s["swirl_number"]
         if S and S[1] and S[6] is not None:
             v[f"{p}.S_ratio_61"] = fmt(S[6] / S[1], 2)
-        tail = (RUNS / p / "log_tail.txt")
+        tail = (r.dir / "log_tail.txt")
         text = tail.read_text() if tail.exists() else ""
         ks = re.findall(r"bounding k, min: \S+ max: (\S+) average: (\S+)", text)
         if ks:
@@ -371,7 +378,7 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
         v["stab.first_failed.reason"] = first["failure"]["reason"]
         v["stab.first_failed.T"] = fmt(first["T_reached"], 4)
     v["stab.summary"] = stability_sentence(stable, failed)
-    for f in load_failures():
+    for f in load_failures(runs_dir):
         v[f"{f['name']}.failure.reason"] = f["failure"]["reason"]
         v[f"{f['name']}.failure.T"] = fmt(f["T_reached"], 4)
         v[f"{f['name']}.failure.co_max"] = fmt(f["co_max"])
@@ -386,9 +393,10 @@ def values(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
     return v
 
 
-def tables(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
+def tables(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -> dict[str, str]:
     t: dict[str, str] = {}
-    head = ("| run | opening | model | cells | T start -> T_2 (avg from) | steps | core h "
+    mesh = runs_dir.name
+    head = (f"| {mesh} run | opening | model | cells | T start -> T_2 (avg from) | steps | core h "
             "| wall min | max Co | S(z_1) | S(z_3) | S(z_5) | S(z_6) | eps (U_z) |")
     lines = [head, "|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     order = {"spinup": 0, "main": 1, "extra": 2, "ladder": 3}
@@ -403,7 +411,7 @@ def tables(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
             f"{fmt(r.co_max)} | {fmt(S[1])} | {fmt(S[3])} | {fmt(S[5])} | "
             f"{fmt(S[6])} | {fmt((s['stat_error'] or {}).get('eps'))} |")
     t["runs_table"] = "\n".join(lines)
-    lines = ["| run | scale (cells/R) | cells | steps | core h | max abs S diff "
+    lines = [f"| {mesh} run | scale (cells/R) | cells | steps | core h | max abs S diff "
              "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 |",
              "|---|---:|---:|---:|---:|---:|---|---|"]
     for row in ladder_errors(runs):
@@ -421,7 +429,7 @@ def tables(runs: dict[str, StudyRun], stab: list[dict]) -> dict[str, str]:
     t["stability_table"] = "\n".join(lines)
     lines = ["| run | model | opening | T reached | max Co seen | reason (log:line) |",
              "|---|---|---:|---:|---:|---|"]
-    for f in load_failures():
+    for f in load_failures(runs_dir):
         lines.append(f"| {f['name']} | {f['name'].split('_')[-1]} | "
                      f"{'0.5' if 'open050' in f['name'] else '1'} | {fmt(f['T_reached'], 4)} | "
                      f"{fmt(f['co_max'])} | {f['failure']['reason']} "
@@ -440,13 +448,46 @@ class _Strict(dict):
                        "(nor the cost table)")
 
 
-def render(runs: dict[str, StudyRun], stab: list[dict], figs: list[tuple[str, str]],
-           template: str | None = None) -> str:
+SHARED = ("S_d", "z")  # the same for every mesh: also given without the mesh's prefix
+
+
+@dataclass
+class MeshStudy:
+    mesh: str
+    runs: dict[str, StudyRun]
+    stab: list[dict]
+    figs: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def dir(self) -> Path:
+        return RUNS / self.mesh
+
+
+def load_studies(runs_root: Path = RUNS) -> list[MeshStudy]:
+    out = []
+    for d in sorted(runs_root.iterdir()) if runs_root.is_dir() else []:
+        runs = load_runs(d)
+        if runs:
+            out.append(MeshStudy(d.name, runs, load_stability(d)))
+    return out
+
+
+def context(studies: list[MeshStudy]) -> _Strict:
+    ctx = _Strict(cost_values())
+    for st in studies:
+        v = {**values(st.runs, st.stab, st.dir), **tables(st.runs, st.stab, st.dir)}
+        v["figures"] = "\n\n".join(f"![{c}](figures/{st.mesh}/{f})\n\n*{c}*"
+                                    for f, c in st.figs)
+        ctx.update({f"{st.mesh}.{k}": x for k, x in v.items()})
+        ctx.update({k: x for k, x in v.items() if k == SHARED[0] or re.fullmatch(r"z\d+", k)})
+    return ctx
+
+
+def render(studies: list[MeshStudy], template: str | None = None) -> str:
     if template is None:
         template = (STUDY / "README.in.md").read_text()
-    ctx = _Strict({**values(runs, stab), **tables(runs, stab)})
-    ctx["figures"] = "\n\n".join(f"![{c}](figures/{f})\n\n*{c}*" for f, c in figs)
-    # Names hold dots (run.measure.plane): a plain {name} substitution, not str.format's.
+    ctx = context(studies)
+    # Names hold dots (mesh.run.measure.plane): a plain substitution, not str.format's.
     body = PLACEHOLDER.sub(lambda m: ctx[m.group(1)], template)
     return ("<!-- Generated by `make study-report` (python -m study.make_report) from "
             "study/runs/ and study/README.in.md: edit those, not this file. -->\n\n" + body)
@@ -457,22 +498,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--check", action="store_true",
                    help="fail if study/README.md is not what study/runs/ gives")
     a = p.parse_args(argv)
-    runs, stab = load_runs(), load_stability()
-    if not runs:
+    studies = load_studies()
+    if not studies:
         print("error: no run in study/runs/ (run `make study` first)", file=sys.stderr)
         return 2
+    for st in studies:
+        st.figs = make_figures(st.runs, FIGS / st.mesh, draw=not a.check)
+    text = render(studies)
     if a.check:
-        text = render(runs, stab, make_figures(runs, draw=False))
         if text != (STUDY / "README.md").read_text():
             print("error: study/README.md differs from what study/runs/ gives: run "
                   "`make study-report`", file=sys.stderr)
             return 1
         print("study/README.md agrees with study/runs/")
         return 0
-    figs = make_figures(runs)
-    (STUDY / "README.md").write_text(render(runs, stab, figs))
-    print(f"study/README.md and {len(figs)} figures in study/figures/ from {len(runs)} runs and "
-          f"{len(stab)} stability runs")
+    (STUDY / "README.md").write_text(text)
+    n = sum(len(st.runs) for st in studies)
+    print(f"study/README.md and {sum(len(st.figs) for st in studies)} figures in study/figures/ "
+          f"from {n} runs on {', '.join(st.mesh for st in studies)}")
     return 0
 
 

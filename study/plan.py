@@ -1,9 +1,11 @@
 """The runs of the in-cylinder LES study, in the order they run.
 
-One spin-up per port opening (LDOEM from the uniform start) is shared: every other run maps
-its fields at T_MAP onto its own mesh and model (`foamcases new --map-from`), lets the flow
-adapt until T_1, then averages until T_2. The study mesh and the ladder are chosen from the
-measured costs (see study/README.md, "Choice of mesh").
+The study runs on one mesh preset (``--mesh``). Its spin-up starts on the tiny mesh, which is
+cheap (T = 0 to T_MAP from the uniform start, LDOEM); a study on a finer preset maps those
+fields onto its own mesh and develops them there until T_MAP_FINE. Every other run maps the
+latest fields of its spin-up onto its own mesh and model (`foamcases new --map-from`), lets
+the flow adapt until T_1, then averages until T_2. The study mesh and the ladder are chosen
+from the measured costs (see study/README.md, "Choice of mesh").
 """
 
 from __future__ import annotations
@@ -13,20 +15,26 @@ from dataclasses import dataclass
 from foamcases.spec import MODELS, PRESET_SCALE
 
 # Time line in T = t V_b / L_c (flow-through times of the cylinder).
-T_MAP = 15.0  # the spin-ups end here; the other runs start from their fields
-T_1 = 20.0  # averaging starts 5 flow-through times after the model/mesh switch
-T_2 = 25.0
+T_MAP = 15.0  # the tiny spin-ups end here
 NP = 2
 
+# The tiny study: every run starts from the tiny spin-ups at T_MAP and adapts for 5 T.
+TINY = {"T_1": 20.0, "T_2": 25.0, "T_1_ladder": 17.5, "T_2_ladder": 21.0}
+# A study on a finer mesh: the spin-ups develop on it from T_MAP to T_MAP_FINE (their
+# averages over the ladder window are a result too); the runs from them adapt for 1 T (the
+# subgrid k of a switched model settles within 1 T: the tiny DOEM run's mean k reached its
+# plateau 0.75-0.8 at T = 16) and average for 3 T, sampling the planes every 0.25 T (12
+# samples for the error of S; the monitor's integral time is 0.02-0.04 T). The finest ladder
+# run costs 3.6 times the coarse mesh per T: it averages for 1.5 T.
+FINE = {"T_map": 21.0, "T_1_spinup": 17.5, "T_1": 22.0, "T_2": 25.0, "T_2_finest": 23.5,
+        "write_T": 0.25}
+
 # Scale = cells per R (foamcases.spec.Resolution.from_scale). The study mesh per preset, and
-# the mesh ladder around it (two coarser, the study mesh, one finer). The ladder's finest run
-# costs the most, so the whole ladder averages over a shorter window, the same for every mesh.
+# the mesh ladder around it (two coarser, the study mesh, one finer).
 LADDERS = {
     "tiny": (4.0, 5.5, PRESET_SCALE["tiny"], PRESET_SCALE["coarse"]),
     "coarse": (7.0, 10.0, PRESET_SCALE["coarse"], 20.0),
 }
-T_1_LADDER = 17.5
-T_2_LADDER = 21.0
 # Courant numbers tried on the hard case (50 % open), one flow-through time each.
 STABILITY_CO = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0)  # 5 is the largest max_co CaseSpec takes
 T_STAB = 1.0
@@ -42,7 +50,15 @@ class Run:
     T_2: float
     map_from: str | None = None  # name of the run whose fields this run starts from
     max_co: float = 0.8
-    kind: str = "main"  # main | spinup | ladder | stability
+    kind: str = "main"  # main | spinup | ladder | stability | extra
+    mesh: str = "tiny"  # the preset the run belongs to (its scale may differ)
+    in_ladder: bool = False  # a main run that is also the study mesh's point of the ladder
+    write_T: float = 1.0  # interval of written fields and plane samples (the S error uses them)
+
+    @property
+    def key(self) -> str:
+        """mesh/name: where the run's case and results live."""
+        return f"{self.mesh}/{self.name}"
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -58,19 +74,51 @@ def scale_name(scale: float) -> str:
 def plan(mesh: str = "tiny") -> list[Run]:
     if mesh not in LADDERS:
         raise ValueError(f"study mesh must be one of {', '.join(LADDERS)}, got {mesh!r}")
-    ladder = LADDERS[mesh]
-    n = PRESET_SCALE[mesh]
-    runs = [
-        Run("spinup_100", 1.0, "LDOEM", n, T_MAP - 1.0, T_MAP, kind="spinup"),
-        Run("spinup_050", 0.5, "LDOEM", n, T_MAP - 1.0, T_MAP, kind="spinup"),
-    ]
-    runs += [Run(f"open100_{m}", 1.0, m, n, T_1, T_2, "spinup_100") for m in MODELS]
-    runs.append(Run("open050_LDOEM", 0.5, "LDOEM", n, T_1, T_2, "spinup_050"))
-    runs += [Run(f"stab050_co{co:g}".replace(".", "p"), 0.5, "LDOEM", n, T_MAP + 0.5 * T_STAB,
-                 T_MAP + T_STAB, "spinup_050", max_co=co, kind="stability")
-             for co in STABILITY_CO]
-    runs += [Run(f"ladder_{scale_name(s)}", 1.0, "LDOEM", s, T_1_LADDER, T_2_LADDER,
-                 "spinup_100", kind="ladder") for s in ladder]
-    runs += [Run(f"open050_{m}", 0.5, m, n, T_1, T_2, "spinup_050", kind="extra")
-             for m in MODELS if m != "LDOEM"]
+    return _tiny() if mesh == "tiny" else _fine(mesh)
+
+
+def _spinups() -> list[Run]:
+    return [Run(f"spinup_{o}", op, "LDOEM", PRESET_SCALE["tiny"], T_MAP - 1.0, T_MAP,
+                kind="spinup") for o, op in (("100", 1.0), ("050", 0.5))]
+
+
+def _stability(mesh: str, n: float, T0: float) -> list[Run]:
+    return [Run(f"stab050_co{co:g}".replace(".", "p"), 0.5, "LDOEM", n, T0 + 0.5 * T_STAB,
+                T0 + T_STAB, f"{mesh}/spinup_050", max_co=co, kind="stability", mesh=mesh)
+            for co in STABILITY_CO]
+
+
+def _tiny() -> list[Run]:
+    n, t = PRESET_SCALE["tiny"], TINY
+    runs = _spinups()
+    runs += [Run(f"open100_{m}", 1.0, m, n, t["T_1"], t["T_2"], "tiny/spinup_100")
+             for m in MODELS]
+    runs.append(Run("open050_LDOEM", 0.5, "LDOEM", n, t["T_1"], t["T_2"], "tiny/spinup_050"))
+    runs += _stability("tiny", n, T_MAP)
+    runs += [Run(f"ladder_{scale_name(s)}", 1.0, "LDOEM", s, t["T_1_ladder"], t["T_2_ladder"],
+                 "tiny/spinup_100", kind="ladder") for s in LADDERS["tiny"]]
+    runs += [Run(f"open050_{m}", 0.5, m, n, t["T_1"], t["T_2"], "tiny/spinup_050",
+                 kind="extra") for m in MODELS if m != "LDOEM"]
+    return runs
+
+
+def _fine(mesh: str) -> list[Run]:
+    n, t = PRESET_SCALE[mesh], FINE
+    runs = _spinups()
+    runs += [Run(f"spinup_{o}", op, "LDOEM", n, t["T_1_spinup"], t["T_map"], f"tiny/spinup_{o}",
+                 kind="spinup", mesh=mesh) for o, op in (("100", 1.0), ("050", 0.5))]
+    w = t["write_T"]
+    main = [Run(f"open100_{m}", 1.0, m, n, t["T_1"], t["T_2"], f"{mesh}/spinup_100", mesh=mesh,
+                in_ladder=m == "LDOEM", write_T=w) for m in MODELS]
+    runs += [r for r in main if r.model == "LDOEM"]
+    runs.append(Run("open050_LDOEM", 0.5, "LDOEM", n, t["T_1"], t["T_2"], f"{mesh}/spinup_050",
+                    mesh=mesh, write_T=w))
+    runs += [r for r in main if r.model != "LDOEM"]
+    ladder = [s for s in LADDERS[mesh] if s != n]
+    runs += [Run(f"ladder_{scale_name(s)}", 1.0, "LDOEM", s, t["T_1"],
+                 t["T_2"] if s < n else t["T_2_finest"], f"{mesh}/spinup_100", kind="ladder",
+                 mesh=mesh, write_T=w) for s in ladder]
+    runs += _stability(mesh, n, t["T_map"])
+    runs += [Run(f"open050_{m}", 0.5, m, n, t["T_1"], t["T_2"], f"{mesh}/spinup_050",
+                 kind="extra", mesh=mesh, write_T=w) for m in MODELS if m != "LDOEM"]
     return runs

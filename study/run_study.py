@@ -2,9 +2,10 @@
 
     python -m study.run_study [--mesh tiny|coarse] [--only NAME,...] [--force] [--cases DIR]
 
-A run whose study/runs/<name>/summary.json (or stability.json) exists is skipped unless
---force, so an interrupted study continues where it stopped. Cases (meshes, time
-directories) live in --cases, outside git; only the analysis output is kept here.
+A run whose study/runs/<mesh>/<name>/summary.json (or stability.json, failure.json) exists
+is skipped unless --force, so an interrupted study continues where it stopped. Cases (meshes,
+time directories) live in --cases/<mesh>/<name>, outside git; only the analysis output is
+kept here.
 """
 
 from __future__ import annotations
@@ -29,10 +30,10 @@ LOG_TAIL = 60
 MONITOR_ROWS = 2000
 
 
-def spec_of(run: Run, mesh: str) -> CaseSpec:
-    base = CaseSpec(opening=run.opening, model=run.model, mesh=mesh, np=NP, T_1=run.T_1,
-                    T_2=run.T_2, max_co=run.max_co)
-    if run.scale == PRESET_SCALE[mesh]:
+def spec_of(run: Run) -> CaseSpec:
+    base = CaseSpec(opening=run.opening, model=run.model, mesh=run.mesh, np=NP, T_1=run.T_1,
+                    T_2=run.T_2, max_co=run.max_co, write_interval_T=run.write_T)
+    if run.scale == PRESET_SCALE[run.mesh]:
         return base
     return dataclasses.replace(base, resolution=Resolution.from_scale(run.scale, base))
 
@@ -60,23 +61,23 @@ def keep(case: Path, out: Path, extra: dict) -> None:
     (out / "study_run.json").write_text(json.dumps(extra, indent=2) + "\n")
 
 
-def run_one(run: Run, mesh: str, cases: Path, force: bool, reanalyse: bool = False) -> None:
-    out = STUDY / "runs" / run.name
-    case = cases / run.name
-    spec = spec_of(run, mesh)
+def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None:
+    out = STUDY / "runs" / run.key
+    case = cases / run.key
+    spec = spec_of(run)
     if reanalyse:
         # Only the analysis: never the solver, and the source need not exist any more.
         if not _finished(case):
-            print(f"[{run.name}] no finished case in {cases}: skipped")
+            print(f"[{run.key}] no finished case in {cases}: skipped")
             return
         rec = json.loads((case / "case.json").read_text())
         _publish(run, spec, case, out, rec.get("init_from"), None, None)
         return
     if done(out) and not force:
-        print(f"[{run.name}] done before: {out} (pass --force to re-run)")
+        print(f"[{run.key}] done before: {out} (pass --force to re-run)")
         return
     init = check_source(spec, cases / run.map_from) if run.map_from else None
-    print(f"[{run.name}] {run.kind}: opening {run.opening:g}, {run.model}, {spec.cells} cells, "
+    print(f"[{run.key}] {run.kind}: opening {run.opening:g}, {run.model}, {spec.cells} cells, "
           f"max Co {run.max_co:g}, T {init['T'] if init else 0:.4g} -> {run.T_2:g}"
           + (f" from {run.map_from}" if run.map_from else ""), flush=True)
     resume = False
@@ -102,7 +103,7 @@ def run_one(run: Run, mesh: str, cases: Path, force: bool, reanalyse: bool = Fal
         # anything else (mesh, mapping, set-up) is an error that stops the study.
         if run.kind == "spinup" or not exc.log.name.startswith("log.pisoFoam"):
             raise
-        print(f"[{run.name}] the solver failed: {exc}", flush=True)
+        print(f"[{run.key}] the solver failed: {exc}", flush=True)
         failure = {"reason": exc.reason, "log": exc.log.name, "line": exc.line}
     _publish(run, spec, case, out, init, info, failure)
 
@@ -122,9 +123,9 @@ def _same_source(a: dict | None, b: dict | None) -> bool:
 def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: dict | None,
              info: dict | None, failure: dict | None) -> None:
     """Write the run's results next to out, then swap them in: old results survive a crash."""
-    extra = {"name": run.name, "kind": run.kind, "scale": run.scale, "max_co": run.max_co,
-             "map_from": run.map_from, "T_start": init["T"] if init else 0.0,
-             "T_1": run.T_1, "T_2": run.T_2}
+    extra = {"name": run.name, "mesh": run.mesh, "kind": run.kind, "scale": run.scale,
+             "in_ladder": run.in_ladder, "max_co": run.max_co, "map_from": run.map_from,
+             "T_start": init["T"] if init else 0.0, "T_1": run.T_1, "T_2": run.T_2}
     tmp = out.with_name(out.name + ".new")
     if tmp.exists():
         shutil.rmtree(tmp)
@@ -146,7 +147,7 @@ def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: dict | None,
     if out.exists():
         shutil.rmtree(out)
     tmp.rename(out)
-    print(f"[{run.name}] {msg}", flush=True)
+    print(f"[{run.key}] {msg}", flush=True)
 
 
 def stability_record(case: Path, spec: CaseSpec, info: dict | None, failure: dict | None) -> dict:
@@ -172,7 +173,8 @@ def stability_record(case: Path, spec: CaseSpec, info: dict | None, failure: dic
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--mesh", default="tiny", help="study mesh preset (tiny or coarse)")
-    p.add_argument("--only", help="comma-separated run names (their sources must exist)")
+    p.add_argument("--only", help="comma-separated run names, or mesh/name (their sources "
+                   "must exist)")
     p.add_argument("--force", action="store_true",
                    help="re-run runs that have results (deletes their cases)")
     p.add_argument("--reanalyse", action="store_true",
@@ -183,21 +185,21 @@ def main(argv: list[str] | None = None) -> int:
     runs = plan(a.mesh)
     if a.list:
         for r in runs:
-            print(f"{r.name:22s} {r.kind:9s} opening {r.opening:<4g} {r.model:6s} n {r.scale:<5g}"
+            print(f"{r.key:22s} {r.kind:9s} opening {r.opening:<4g} {r.model:6s} n {r.scale:<5g}"
                   f" Co {r.max_co:<4g} T {r.T_1:g}-{r.T_2:g} from {r.map_from or '-'}")
         return 0
     if a.only:
         names = set(a.only.split(","))
-        unknown = names - {r.name for r in runs}
+        unknown = names - {r.name for r in runs if r.mesh == a.mesh} - {r.key for r in runs}
         if unknown:
             print(f"error: --only: unknown run(s) {', '.join(sorted(unknown))}", file=sys.stderr)
             return 2
-        runs = [r for r in runs if r.name in names]
+        runs = [r for r in runs if r.key in names or (r.mesh == a.mesh and r.name in names)]
     cases = Path(a.cases)
     cases.mkdir(parents=True, exist_ok=True)
     for i, r in enumerate(runs):
         print(f"== run {i + 1}/{len(runs)}", flush=True)
-        run_one(r, a.mesh, cases, a.force and not a.reanalyse, a.reanalyse)
+        run_one(r, cases, a.force and not a.reanalyse, a.reanalyse)
     return 0
 
 

@@ -26,6 +26,7 @@ from analysis.measures import (
     flux_zz_norm,
     integral_time_scale,
     lamb_oseen,
+    mean_standard_error,
     separation_length,
     statistical_error,
     swirl_number,
@@ -381,6 +382,32 @@ def test_statistical_error_matches_spread_of_means():
     # the window restricts the record: the first half alone has a larger error
     e_half, _ = statistical_error(t, u[0], T1, 0.5 * T2)
     assert e_half > statistical_error(t, u[0], T1, T2)[0]
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.3, 0.5])
+def test_mean_standard_error_of_short_correlated_series(phi):
+    """12 samples of an AR(1) series (as the study's plane samples of S): the rms estimated
+    error over 4000 records against the exact spread of the mean of 12 samples,
+    sqrt((n + 2 sum_k (n - k) phi^k) / n^2 / (1 - phi^2)). Measured: 1.09, 0.95, 0.86 of it
+    for phi = 0, 0.3, 0.5 (the lag-1 estimate from 12 samples is biased low); the naive
+    s / sqrt(n) gives 0.56 at phi = 0.5."""
+    n, m = 12, 4000
+    e = np.random.default_rng(3).standard_normal((m, n + 200))
+    u = lfilter([1.0], [1.0, -phi], e, axis=1)[:, 200:]
+    k = np.arange(1, n)
+    exact = np.sqrt((n + 2 * np.sum((n - k) * phi**k)) / n**2 / (1 - phi**2))
+    assert float(np.std(u.mean(axis=1), ddof=1)) == pytest.approx(exact, rel=0.04)
+    est = np.sqrt(np.mean([mean_standard_error(x)[0] ** 2 for x in u]))
+    assert 0.8 * exact < est < 1.15 * exact
+    r1 = np.mean([mean_standard_error(x)[1] for x in u])
+    assert r1 == pytest.approx(phi - (1 + 4 * phi) / n, abs=0.06)  # the known small-n bias
+    if phi == 0.5:
+        assert np.sqrt(np.mean(u.var(axis=1, ddof=1) / n)) < 0.6 * exact
+
+
+def test_mean_standard_error_needs_three_samples():
+    with pytest.raises(ValueError, match="at least 3"):
+        mean_standard_error([1.0, 2.0])
 
 
 def test_statistical_error_zero_mean_is_inf():

@@ -127,3 +127,21 @@ def test_swirl_sampling_error_needs_three_plane_samples_in_the_window(report):
     s = summary["a100"]
     assert s["swirl_number_sem"] is None
     assert s["notes"]["swirl_number_sem"] == "only 2 plane samples in the window (need 3)"
+
+
+def test_subgrid_viscosity_plane_means_agree_with_vtk_integration(report):
+    # The plane mean of nutMean / nu against VTK's own surface integral of the raw sample
+    # (pyvista integrate_data, not the readers' face areas), and the OEM model's nu_t >= 0.
+    import pyvista as pv
+
+    cases, _, summary = report
+    case = cases[0]
+    s = summary[case.name]
+    nu = json.loads((case / "case.json").read_text())["derived"]["nu"]
+    t = next(p for p in (case / "postProcessing/planes").iterdir()
+             if float(p.name) == s["sample_time"])
+    for k, got in enumerate(s["nut_over_nu"]):
+        integ = pv.read(t / f"z{k}.vtp").integrate_data()
+        want = float(integ.cell_data["nutMean"][0]) / float(integ.cell_data["Area"][0]) / nu
+        assert got == pytest.approx(want, rel=1e-6)
+        assert got > 0.0

@@ -102,3 +102,14 @@ def test_grading_spacings_sum_to_length_and_follow_the_ratio():
     assert sum(sizes) == pytest.approx(2.0, rel=1e-12)
     assert sizes[9] / sizes[0] == pytest.approx(4.0, rel=1e-12)
     assert sizes[-1] / sizes[10] == pytest.approx(0.25, rel=1e-12)
+
+
+def test_steps_from_a_mapped_start_count_only_the_remaining_time():
+    spec = CaseSpec(mesh="tiny", T_1=20.0, T_2=25.0)
+    dt = spec.dt_initial
+    assert spec.steps_from(0.0) == spec.steps_estimate == math.ceil(spec.end_time / dt - 1e-9)
+    assert spec.steps_from(spec.end_time - 10 * dt) == 10
+    # the study's mapped runs start at T = 15 of 25: 2/5 of the steps
+    t15 = 15.0 * spec.t_scale
+    assert spec.steps_from(t15) == pytest.approx(0.4 * spec.steps_estimate, abs=1)
+    assert spec.steps_from(spec.end_time + 1.0) == 0

@@ -11,14 +11,16 @@ import pytest
 from study import make_report
 
 STUDY = Path(make_report.__file__).resolve().parent
-RUNS = sorted(p for p in (STUDY / "runs").glob("*/summary.json"))
+RUNS = sorted(p for p in (STUDY / "runs").glob("*/*/summary.json"))
+MESHES = sorted({p.parent.parent.name for p in RUNS})
 
 pytestmark = pytest.mark.skipif(not RUNS or not (STUDY / "README.md").exists(),
                                 reason="no study run and report committed yet")
 
 
-def _summaries() -> dict[str, dict]:
-    return {p.parent.name: json.loads(p.read_text())[p.parent.name] for p in RUNS}
+def _summaries(mesh: str) -> dict[str, dict]:
+    return {p.parent.name: json.loads(p.read_text())[p.parent.name] for p in RUNS
+            if p.parent.parent.name == mesh}
 
 
 def _table_rows(text: str, first_header: str) -> list[list[str]]:
@@ -36,10 +38,11 @@ def test_readme_is_what_the_runs_give():
     assert make_report.main(["--check"]) == 0
 
 
-def test_runs_table_numbers_are_the_summaries():
+@pytest.mark.parametrize("mesh", MESHES)
+def test_runs_table_numbers_are_the_summaries(mesh):
     text = (STUDY / "README.md").read_text()
-    rows = _table_rows(text, "run | opening")
-    summaries = _summaries()
+    rows = _table_rows(text, f"{mesh} run | opening")
+    summaries = _summaries(mesh)
     assert {r[0] for r in rows} == set(summaries)
     for r in rows:
         s = summaries[r[0]]
@@ -50,13 +53,16 @@ def test_runs_table_numbers_are_the_summaries():
             assert r[col] == want, (r[0], col)
 
 
-def test_ladder_errors_recomputed_from_the_summaries():
+@pytest.mark.parametrize("mesh", MESHES)
+def test_ladder_errors_recomputed_from_the_summaries(mesh):
     text = (STUDY / "README.md").read_text()
-    rows = _table_rows(text, "run | scale (cells/R)")
-    summaries = _summaries()
-    ladder = [n for n in summaries if n.startswith("ladder_")]
+    summaries = _summaries(mesh)
+    ladder = [r.name for r in make_report.load_runs(STUDY / "runs" / mesh).values()
+              if r.in_ladder]
     if len(ladder) < 2:
         pytest.skip("ladder not run yet")
+    rows = _table_rows(text, f"{mesh} run | scale (cells/R)")
+    assert {r[0] for r in rows} == set(ladder)
     finest = max(ladder, key=lambda n: summaries[n]["cells"])
     for r in rows:
         if r[0] == finest:
@@ -69,9 +75,13 @@ def test_ladder_errors_recomputed_from_the_summaries():
 
 
 def test_a_number_no_run_holds_is_refused():
-    runs, stab = make_report.load_runs(), make_report.load_stability()
+    studies = make_report.load_studies()
+    mesh = studies[0].mesh
     with pytest.raises(KeyError, match="no run in study/runs holds"):
-        make_report.render(runs, stab, [], template="S = @{open100_LDOEM.swirl_number.z9}")
+        make_report.render(studies, template=f"S = @{{{mesh}.open100_LDOEM.swirl_number.z9}}")
+    with pytest.raises(KeyError, match="no run in study/runs holds"):
+        make_report.render(studies, template="S = @{nomesh.open100_LDOEM.cells}")
+    runs = studies[0].runs
     name = next(iter(runs))
-    out = make_report.render(runs, stab, [], template=f"@{{{name}.cells}}")
+    out = make_report.render(studies, template=f"@{{{mesh}.{name}.cells}}")
     assert re.search(rf"\b{runs[name].summary['cells']}\b", out)
