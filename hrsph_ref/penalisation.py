@@ -33,6 +33,7 @@ How each term is realised:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -276,3 +277,25 @@ def solids_on_mesh(
         vels.append(u_o)
     chi, u_o = combine(chis, vels, phys.dim)
     return chi, u_o, np.min(sds, axis=0)
+
+
+_SOLIDS: dict[tuple, tuple[Array, Array, Array]] = {}
+
+
+def cached_solids(
+    key: tuple, pp: PenaltyParams, phys: Physics,
+    solids: Callable[[], list[tuple[Array, tuple[float, ...], str]]],
+) -> tuple[Array, Array, Array]:
+    """solids_on_mesh once per (case key, mesh, mask): the signed distance is the costly part,
+    and a case's penalty, initial state and diagnostics all ask for it."""
+    k = (key, phys.shape, phys.length, pp.mask, pp.band)
+    if k not in _SOLIDS:
+        _SOLIDS[k] = solids_on_mesh(pp, phys, solids())
+    return _SOLIDS[k]
+
+
+def fluid_force_x(fx: float, chi: Array) -> Array:
+    """A uniform body force fx along x acting on the fluid only (zero inside the solids)."""
+    force = np.zeros((2, *chi.shape))
+    force[0] = fx * (1.0 - chi)
+    return force

@@ -33,7 +33,7 @@ from .. import output
 from ..geometry import cylinder_triangles, write_stl
 from ..interpolation import m2p, node_positions
 from ..params import Physics, check_n, check_positive
-from ..penalisation import Penalty, PenaltyParams, solids_on_mesh
+from ..penalisation import Penalty, PenaltyParams, cached_solids
 from .base import Case, Snapshot
 
 Array = np.ndarray
@@ -155,14 +155,9 @@ def triangles(p: Params) -> Array:
     return cylinder_triangles((_shift(p), _shift(p)), RADIUS, 256)
 
 
-_CACHE: dict[str, tuple[Array, Array, Array]] = {}
-
-
 def _solids(p: Params, phys: Physics):
-    key = repr((p.n, p.length, p.mask, p.band))
-    if key not in _CACHE:
-        _CACHE[key] = solids_on_mesh(p, phys, [(triangles(p), (0.0, 0.0), "cylinder")])
-    return _CACHE[key]
+    return cached_solids(("acoustic",), p, phys,
+                         lambda: [(triangles(p), (0.0, 0.0), "cylinder")])
 
 
 def penalty(p: Params, phys: Physics) -> Penalty:

@@ -27,7 +27,7 @@ from .. import output
 from ..geometry import rectangle_triangles, write_stl
 from ..interpolation import node_positions
 from ..params import Physics, check_ma, check_positive, check_re
-from ..penalisation import Penalty, PenaltyParams, solids_on_mesh
+from ..penalisation import Penalty, PenaltyParams, cached_solids
 from .base import Case, Snapshot
 
 Array = np.ndarray
@@ -88,14 +88,8 @@ def solids(p: Params) -> list[tuple[Array, tuple[float, float], str]]:
     ]
 
 
-_CACHE: dict[str, tuple[Array, Array, Array]] = {}
-
-
 def _mesh_solids(p: Params, phys: Physics):
-    key = repr((p.n, p.wall_cells, p.mask, p.band))
-    if key not in _CACHE:
-        _CACHE[key] = solids_on_mesh(p, phys, solids(p))
-    return _CACHE[key]
+    return cached_solids(("cavity", p.wall_cells), p, phys, lambda: solids(p))
 
 
 def penalty(p: Params, phys: Physics) -> Penalty:

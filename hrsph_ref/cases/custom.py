@@ -19,7 +19,7 @@ from .. import output
 from ..geometry import read_stl
 from ..interpolation import node_positions
 from ..params import Physics, check_ma, check_n, check_positive, check_re
-from ..penalisation import Penalty, PenaltyParams, solids_on_mesh
+from ..penalisation import Penalty, PenaltyParams, cached_solids
 from .base import Case, Snapshot
 
 Array = np.ndarray
@@ -73,16 +73,9 @@ def t_end(p: Params) -> float:
     return p.t_end
 
 
-_CACHE: dict[str, tuple[Array, Array, Array]] = {}
-
-
 def _solids(p: Params, phys: Physics):
-    key = repr((p.stl, p.n, p.length, p.mask, p.band, p.body_velocity))
-    if key not in _CACHE:
-        tri = read_stl(p.stl)
-        _CACHE[key] = solids_on_mesh(
-            p, phys, [(tri, parse_vector("body_velocity", p.body_velocity), Path(p.stl).name)])
-    return _CACHE[key]
+    return cached_solids(("custom", p.stl, p.body_velocity), p, phys, lambda: [
+        (read_stl(p.stl), parse_vector("body_velocity", p.body_velocity), Path(p.stl).name)])
 
 
 def penalty(p: Params, phys: Physics) -> Penalty:

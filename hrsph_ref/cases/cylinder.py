@@ -21,7 +21,7 @@ from .. import output
 from ..geometry import cylinder_triangles, write_stl
 from ..interpolation import node_positions
 from ..params import Physics, check_ma, check_n, check_positive, check_re
-from ..penalisation import Penalty, PenaltyParams, solids_on_mesh
+from ..penalisation import Penalty, PenaltyParams, cached_solids, fluid_force_x
 from .base import Case, Snapshot
 
 Array = np.ndarray
@@ -74,21 +74,13 @@ def triangles() -> Array:
     return cylinder_triangles(CENTRE, RADIUS, 256)
 
 
-_CACHE: dict[str, tuple[Array, Array, Array]] = {}
-
-
 def _solids(p: Params, phys: Physics):
-    key = repr((p.n, p.mask, p.band))
-    if key not in _CACHE:
-        _CACHE[key] = solids_on_mesh(p, phys, [(triangles(), (0.0, 0.0), "cylinder")])
-    return _CACHE[key]
+    return cached_solids(("cylinder",), p, phys, lambda: [(triangles(), (0.0, 0.0), "cylinder")])
 
 
 def penalty(p: Params, phys: Physics) -> Penalty:
     chi, u_o, _ = _solids(p, phys)
-    force = np.zeros((2, *phys.shape))
-    force[0] = body_force(phys.nu) * (1.0 - chi)
-    return Penalty.from_params(p, chi, u_o, force)
+    return Penalty.from_params(p, chi, u_o, fluid_force_x(body_force(phys.nu), chi))
 
 
 def initial(p: Params, phys: Physics) -> tuple[Array, Array, Array]:

@@ -20,7 +20,7 @@ from .. import output
 from ..geometry import rectangle_triangles, write_stl
 from ..interpolation import node_positions
 from ..params import Physics, check_ma, check_n, check_positive, check_re
-from ..penalisation import Penalty, PenaltyParams, solids_on_mesh
+from ..penalisation import Penalty, PenaltyParams, cached_solids, fluid_force_x
 from .base import Case, Snapshot
 
 Array = np.ndarray
@@ -74,21 +74,13 @@ def wall_triangles() -> Array:
     return rectangle_triangles((-0.5, WALL[0]), (1.5, WALL[1]))
 
 
-_CACHE: dict[str, tuple[Array, Array, Array]] = {}
-
-
 def _solids(p: Params, phys: Physics):
-    key = repr((p.n, p.mask, p.band))
-    if key not in _CACHE:
-        _CACHE[key] = solids_on_mesh(p, phys, [(wall_triangles(), (0.0, 0.0), "wall")])
-    return _CACHE[key]
+    return cached_solids(("poiseuille",), p, phys, lambda: [(wall_triangles(), (0.0, 0.0), "wall")])
 
 
 def penalty(p: Params, phys: Physics) -> Penalty:
     chi, u_o, _ = _solids(p, phys)
-    force = np.zeros((2, *phys.shape))
-    force[0] = body_force(phys.nu) * (1.0 - chi)
-    return Penalty.from_params(p, chi, u_o, force)
+    return Penalty.from_params(p, chi, u_o, fluid_force_x(body_force(phys.nu), chi))
 
 
 def initial(p: Params, phys: Physics) -> tuple[Array, Array, Array]:
