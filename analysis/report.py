@@ -85,6 +85,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         "axial_vorticity_centre": {k: None for k in PROFILE_LINES},
         "swirl_number_sem": None,
         "nut_over_nu": None,  # area mean of the averaged subgrid viscosity per plane / nu
+        "nut_over_nu_regions": None,  # the same on the meridional plane, by region
         "separation_length_over_R": None,
         "separation_zone_over_R": None,
         "stat_error": None,
@@ -200,6 +201,9 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         mp = read_plane(case, "meridional", t_any)
         result.meridional = {"x": mp.xyz[:, 0] / R, "z": mp.xyz[:, 2] / R,
                              "U": mp.fields.get("U"), "UMean": mp.fields.get("UMean")}
+        if "nutMean" in mp.fields:
+            s["nut_over_nu_regions"] = nut_regions(mp.xyz / R, mp.area,
+                                                   mp.fields["nutMean"] / der["nu"])
     except MissingData as exc:
         notes["meridional"] = str(exc)
 
@@ -212,6 +216,25 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
     else:
         notes["cost"] = "no run.json (the case was not run with `python -m foamcases run`)"
     return result
+
+
+# Regions of the meridional plane (x, z in R): where the swirl enters, and the cylinder.
+NUT_REGIONS = {
+    "inlet_r_gt_R": lambda r, z: r > 1.0,
+    "liner_band_z_0_3": lambda r, z: (r > 0.9) & (r <= 1.0) & (z > 0.0) & (z < 3.0),
+    "cylinder_z_0_2": lambda r, z: (r <= 1.0) & (z > 0.0) & (z < 2.0),
+    "cylinder_z_gt_2": lambda r, z: (r <= 1.0) & (z >= 2.0),
+}
+
+
+def nut_regions(xyz: np.ndarray, area: np.ndarray, nut: np.ndarray) -> dict[str, float | None]:
+    """Area means of nu_t / nu over the regions of NUT_REGIONS on the meridional plane."""
+    r, z = np.abs(xyz[:, 0]), xyz[:, 2]
+    out: dict[str, float | None] = {}
+    for name, sel in NUT_REGIONS.items():
+        m = sel(r, z)
+        out[name] = _finite(float(np.sum(nut[m] * area[m]) / np.sum(area[m]))) if m.any() else None
+    return out
 
 
 def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,

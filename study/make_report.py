@@ -284,6 +284,10 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
                 ratio = round(float(vz[i0]) / float(np.nanmax(vz)), 2)  # as printed
                 v[f"{p}.Vz_axis_ratio.{key}"] = fmt(ratio, 2)
                 v[f"{p}.axial_shape.{key}"] = axial_shape(ratio)
+        for k, x in enumerate(s.get("nut_over_nu") or []):
+            v[f"{p}.nut.z{k}"] = fmt(x)
+        for name, x in (s.get("nut_over_nu_regions") or {}).items():
+            v[f"{p}.nut.{name}"] = fmt(x)
         for k, e in enumerate(_sem(s)):
             v[f"{p}.S_sem.z{k}"] = fmt(e, 2)
         S = s["swirl_number"]

@@ -145,3 +145,16 @@ def test_subgrid_viscosity_plane_means_agree_with_vtk_integration(report):
         want = float(integ.cell_data["nutMean"][0]) / float(integ.cell_data["Area"][0]) / nu
         assert got == pytest.approx(want, rel=1e-6)
         assert got > 0.0
+    # On the meridional plane, by region: the inlet region's mean recomputed from the raw
+    # sample with VTK's own cell centres and sizes (not the readers').
+    from analysis.report import NUT_REGIONS
+
+    reg = s["nut_over_nu_regions"]
+    assert set(reg) == set(NUT_REGIONS) and all(v is None or v > 0.0 for v in reg.values())
+    mp = pv.read(t / "meridional.vtp").compute_cell_sizes()
+    c = mp.cell_centers().points / json.loads((case / "case.json").read_text())["spec"]["R"]
+    r, z = np.abs(c[:, 0]), c[:, 2]
+    area, nut = mp.cell_data["Area"], mp.cell_data["nutMean"] / nu
+    for key, sel in (("inlet_r_gt_R", r > 1.0), ("cylinder_z_gt_2", (r <= 1.0) & (z >= 2.0))):
+        assert reg[key] == pytest.approx(
+            float(np.sum(nut[sel] * area[sel]) / np.sum(area[sel])), rel=1e-6)
