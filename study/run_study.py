@@ -176,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", help="comma-separated run names, or mesh/name (their sources "
                    "must exist)")
     p.add_argument("--force", action="store_true",
-                   help="re-run runs that have results (deletes their cases)")
+                   help="re-run the study mesh's runs that have results (deletes their "
+                   "cases; a finer study keeps the tiny spin-ups it starts from)")
     p.add_argument("--reanalyse", action="store_true",
                    help="only redo the analysis of runs whose cases finished (no solver run)")
     p.add_argument("--cases", default=str(STUDY / "cases"), help="where the cases are run")
@@ -199,7 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     cases.mkdir(parents=True, exist_ok=True)
     for i, r in enumerate(runs):
         print(f"== run {i + 1}/{len(runs)}", flush=True)
-        run_one(r, cases, a.force and not a.reanalyse, a.reanalyse)
+        # --force re-runs the study mesh's runs; the tiny spin-ups a finer study starts from
+        # belong to the tiny study too and are re-run only by the tiny study's --force.
+        run_one(r, cases, a.force and not a.reanalyse and r.mesh == a.mesh, a.reanalyse)
     return 0
 
 
