@@ -24,7 +24,8 @@ from hrsph_ref.params import SolverParams
 from hrsph_ref.solver import run
 
 RESULTS = Path(__file__).resolve().parent / "results"
-SECTIONS = ("poiseuille", "cylinder", "cylinder50", "cavity", "cavity1000", "acoustic")
+SECTIONS = ("poiseuille", "cylinder", "cylinder50", "cylinder_alpha", "cavity", "cavity1000",
+            "acoustic")
 
 
 def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
@@ -36,6 +37,7 @@ def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
                            for n in (32,) for m in ("heaviside", "smooth")],
             "cylinder": [("cyl_40", "cylinder", {"n": 40, "t_end": 0.05})],
             "cylinder50": [],
+            "cylinder_alpha": [],
             "cavity": [("cav_re100_32", "cavity", {"n": 32, "re": 100.0, "t_end": 5.0})],
             "cavity1000": [],
             "acoustic": [("ac_100", "acoustic-scattering", {"n": 100, "t_end": 3.0})],
@@ -50,6 +52,10 @@ def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
         "cylinder": [("cyl_re1_100", "cylinder", {"n": 100})],
         # 200^2 needs 81 000 steps at the viscous limit (about 35 min here): 50^2 instead
         "cylinder50": [("cyl_re1_50", "cylinder", {"n": 50})],
+        # a 100 times stiffer penalty: the Brinkman layer sqrt(nu eta) from 0.014 to 0.0014 L,
+        # so what remains of the drag's difference is the mask's rounding of the surface
+        "cylinder_alpha": [(f"cyl_re1_{n}_a2e-4", "cylinder", {"n": n, "alpha": 2e-4})
+                           for n in (32, 50, 100)],
         "cavity": [("cav_re100_64", "cavity", {"n": 64, "re": 100.0, "t_end": 20.0}),
                    ("cav_re100_100", "cavity", {"n": 100, "re": 100.0, "t_end": 20.0})],
         "cavity1000": [("cav_re1000_100", "cavity", {"n": 100, "re": 1000.0, "t_end": 50.0})],
@@ -77,12 +83,23 @@ def run_sections(sections: list[str], quick: bool) -> Path:
             s = run(case, case.params(**kw), SolverParams(), rd, progress=False)
             s["wall_seconds_total"] = time.perf_counter() - t0
             (rd / "checkpoint.npz").unlink(missing_ok=True)  # keep results, not the state
+            _thin(rd / "timeseries.csv")
             s["section"] = sec
             results[name] = {k: v for k, v in s.items() if k not in ("files",)}
             res_path.write_text(json.dumps(results, indent=1) + "\n")
             print(f"{name}: {s['status']}, {s['steps']} steps, {s['wall_seconds']:.1f} s",
                   flush=True)
     return out_dir
+
+
+def _thin(path: Path, rows: int = 2000) -> None:
+    """Keep every k-th row of a per-step series (the summary was computed from all of them),
+    so the committed run directories stay small."""
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines()
+    every = max(1, (len(lines) - 1) // rows)
+    path.write_text("\n".join(lines[:1] + lines[1::every]) + "\n")
 
 
 def _fmt(v, f="{:.4g}") -> str:
@@ -130,17 +147,26 @@ def report(out_dir: Path) -> None:
         fig.savefig(out_dir / "hrsph_penal_poiseuille.png", dpi=100)
         plt.close(fig)
         lines.append("")
-    cyl = {k: v for k, v in res.items() if v.get("section") in ("cylinder", "cylinder50")}
+    cyl = {k: v for k, v in res.items()
+           if v.get("section") in ("cylinder", "cylinder50", "cylinder_alpha")}
     if cyl:
         lines += ["## Cylinder, Re = 1 (periodic square, radius L/5)", "",
-                  "| n | t | u_mean | drag | drag / (G fluid mass) | F / (mu U) | Sangani-Acrivos"
-                  " | steps | wall s |", "|---|---|---|---|---|---|---|---|---|"]
-        for v in cyl.values():
-            lines.append(f"| {v['parameters']['case']['n']} | {_fmt(v['t'])} | "
+                  "K = drag / (1 - c) / (mu U_mean), the array's drag as Sangani & Acrivos "
+                  "define it (see `cases/cylinder.py`); effective radius: the radius whose "
+                  "Sangani-Acrivos K is the measured one.", "",
+                  "| n | alpha | t | u_mean | drag | drag / (G fluid mass) | K | Sangani-Acrivos"
+                  " | effective radius / L | shift (cells) | steps | wall s |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for v in sorted(cyl.values(), key=lambda v: (-v["parameters"]["case"]["alpha"],
+                                                     v["parameters"]["case"]["n"])):
+            c = v["parameters"]["case"]
+            lines.append(f"| {c['n']} | {c['alpha']:g} | {_fmt(v['t'])} | "
                          f"{_fmt(v['u_mean_end'])} | {_fmt(v['drag_x'])} | "
                          f"{_fmt(v['drag_over_body_force'])} | {_fmt(v['drag_coefficient'])} | "
-                         f"{_fmt(v['drag_coefficient_sangani_acrivos'])} | {v['steps']} | "
-                         f"{v['wall_seconds']:.1f} |")
+                         f"{_fmt(v['drag_coefficient_sangani_acrivos'])} | "
+                         f"{_fmt(v.get('effective_radius'))} | "
+                         f"{_fmt(v.get('effective_radius_shift_cells'), '{:.2f}')} | "
+                         f"{v['steps']} | {v['wall_seconds']:.1f} |")
         lines.append("")
     cav = {k: v for k, v in res.items() if v.get("section") in ("cavity", "cavity1000")}
     if cav:

@@ -2,11 +2,17 @@
 
 Periodic unit square (L = 1), a penalised cylinder of radius L/5 at the centre (an extruded
 256-gon STL generated here), a body force G along x on the fluid (1 - chi). G is set so that
-the mean velocity over the cell would be U = 1 by the drag law of a square array of
-cylinders (Sangani & Acrivos 1982, F / (mu U) = 4 pi / (-ln(c)/2 - 0.738 + c - 0.887 c^2
-+ 2.038 c^3), c the solid fraction): Re = U L / nu. The drag is the momentum the penalty
-removes per unit time, which in steady state balances G times the fluid's mass; the
-measured mean velocity then gives the array's drag coefficient F / (mu U).
+the mean velocity over the cell is U = 1 by the drag law of a square array of cylinders
+(Sangani & Acrivos 1982, K = F / (mu U) = 4 pi / (-ln(c)/2 - 0.738 + c - 0.887 c^2
++ 2.038 c^3), c the solid fraction, U the superficial velocity): Re = U L / nu.
+
+Sangani & Acrivos drive the flow by a mean pressure gradient G, and their F is the whole
+force on one cylinder, G L^2: the fluid's outer faces carry the pressure drop over the whole
+cell. A body force G on the fluid alone gives the same velocity field, but the cylinder then
+feels only the fluid's share, G (1 - c) L^2 (the penalty drag, which balances G times the
+fluid's mass in steady state); the linear pressure's push on the cylinder's own area, G c L^2,
+is missing. So the array's K is the penalty drag / (1 - c) / (mu U_mean). (Taking the penalty
+drag alone as F, as the first version of this case did, puts K c / (1 - c) = 14 % low.)
 """
 
 from __future__ import annotations
@@ -66,8 +72,20 @@ def t_end(p: Params) -> float:
 
 
 def body_force(nu: float) -> float:
-    """G with G (1 - c) L^2 = K_SA mu U at U = 1."""
-    return K_SA * nu / (1.0 - SOLID_FRACTION)
+    """G with G L^2 = K_SA mu U at U = 1 (rho = 1, L = 1)."""
+    return K_SA * nu
+
+
+def effective_radius(K: float) -> float:
+    """The radius whose Sangani-Acrivos drag is K (the hydrodynamic size of the penalised
+    cylinder); nan outside the series' monotone range, radius 0.05 to 0.35 L."""
+    from scipy.optimize import brentq
+
+    f = lambda a: sangani_acrivos(math.pi * a * a) - K  # noqa: E731
+    lo, hi = 0.05, 0.35
+    if not math.isfinite(K) or f(lo) * f(hi) > 0:
+        return float("nan")
+    return float(brentq(f, lo, hi, xtol=1e-10))
 
 
 def triangles() -> Array:
@@ -99,14 +117,18 @@ def measures(p: Params, phys: Physics, cols: dict[str, Array]) -> dict[str, floa
     drag = float((cols["drag_x"][late] * dt[late]).sum() / dt[late].sum())
     fluid_mass = (1.0 - SOLID_FRACTION) * phys.rho0
     u_mean = float(cols["u_mean"][-1])
+    K = drag / (1.0 - SOLID_FRACTION) / (phys.mu * u_mean)  # the array's, see the docstring
+    a_eff = effective_radius(K)
     return {
         "body_force": body_force(phys.nu),
         "drag_x": drag,
         # steady state: drag = G x fluid mass (a conservation check of the run)
         "drag_over_body_force": drag / (body_force(phys.nu) * fluid_mass),
         "u_mean_end": u_mean,
-        "drag_coefficient": drag / (phys.mu * u_mean),
+        "drag_coefficient": K,
         "drag_coefficient_sangani_acrivos": K_SA,
+        "effective_radius": a_eff,
+        "effective_radius_shift_cells": (a_eff - RADIUS) / phys.h,
     }
 
 

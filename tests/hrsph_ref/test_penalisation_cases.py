@@ -31,6 +31,26 @@ def test_poiseuille_64_heaviside_within_measured_bound(tmp_path):
     assert s["drag_x_end"] == pytest.approx(s["body_force"] * 0.8, rel=0.03)
 
 
+def test_cylinder_array_drag_against_sangani_acrivos(tmp_path):
+    """Re = 1, 32^2, a stiff penalty (alpha = 2e-4: Brinkman layer sqrt(nu eta) = 0.0014 L) to
+    steady state. The penalty drag balances G x fluid mass (conservation), and the array's
+    drag K = drag / (1 - c) / (mu U) (Sangani & Acrivos' F is G L^2, the force of a mean
+    pressure gradient) is theirs for a radius within half a cell of the STL's. Measured:
+    balance 0.999, K = 27.1 against 30.3, effective radius 0.188 (-0.38 cells). Counting the
+    penalty drag alone as F would give K = 23.7 and -0.85 cells: the bound tells them apart."""
+    from hrsph_ref.cases import cylinder as cyl
+
+    case = CASES["cylinder"]
+    s = run(case, case.params(n=32, alpha=2e-4), SolverParams(), tmp_path, progress=False)
+    assert s["status"] == "completed"
+    assert s["drag_over_body_force"] == pytest.approx(1.0, abs=0.005)
+    assert s["drag_coefficient"] == pytest.approx(
+        s["drag_x"] / (1 - cyl.SOLID_FRACTION) / s["u_mean_end"], rel=1e-12)  # mu = 1
+    assert -0.5 < s["effective_radius_shift_cells"] < 0.0
+    assert cyl.sangani_acrivos(math.pi * s["effective_radius"] ** 2) == pytest.approx(
+        s["drag_coefficient"], rel=1e-8)
+
+
 def test_poiseuille_smooth_mask_narrows_the_channel(tmp_path):
     """The smooth step centred on the surface puts the effective wall about one cell (a
     quarter of the 4-cell band) into the fluid (measured -1.06 at 32^2)."""
