@@ -104,12 +104,15 @@ def _report() -> None:
              "\n"]
     spec = {
         "dsl": ("Double shear layer (a = 80, delta = 0.05, Ma = 0.1). Errors at t = 1 relative "
-                "to the finest spectral reference; mu_eff/mu = -dE/dt / (2 mu Z) at t = 1 (the "
-                "spectral reference's is 1 to 1e-4). second_core_max: the strongest second "
-                "same-sign vortex core during the run, over max |omega| (spurious: >= 0.5).",
+                "to the finest spectral reference of the same Re, and their maxima over t up "
+                "to t_compared (E: of E_ref(0); Z: of max Z_ref); mu_eff/mu = -dE/dt / "
+                "(2 mu Z) at t = 1 (the spectral reference's is 1 to 3e-4). second_core_max: "
+                "the strongest second same-sign vortex core during the run, over max |omega| "
+                "(spurious: >= 0.5).",
                 ["label", "solver", "filter", "n", "re", "t_end", "status", "steps", "wall_s",
                  "spurious_vortex", "spurious_t", "second_core_max", "mu_eff_ratio_t1",
-                 "E_k_t1", "E_err_t1", "Z_t1", "Z_err_t1", "verdict"]),
+                 "E_k_t1", "E_err_t1", "Z_t1", "Z_err_t1", "t_compared", "E_err_max",
+                 "Z_err_max", "verdict"]),
         "tg3d": ("3-D Taylor-Green, Re = 1600, to t = 20. Errors relative to the spectral "
                  "reference at the finest resolution run: max over t of |E - E_ref| / E_ref(0) "
                  "and of |eps - eps_ref| / max eps_ref.",
@@ -137,6 +140,8 @@ DSL_RUNS = [
     # label, kind, case params
     ("dsl_ref_256", "spectral", {"n": 256, "t_end": 1.0}),
     ("dsl_ref_512", "spectral", {"n": 512, "t_end": 1.0}),
+    ("dsl_ref_128_re3000", "spectral", {"n": 128, "re": 3000.0, "t_end": 6.0}),
+    ("dsl_ref_256_re3000", "spectral", {"n": 256, "re": 3000.0, "t_end": 6.0}),
     ("dsl_sph_100", "sph", {"n": 100, "t_end": 2.0}),
     ("dsl_sph_200", "sph", {"n": 200, "t_end": 2.0}),
     ("dsl_sph_100_re3000", "sph", {"n": 100, "re": 3000.0, "t_end": 6.0}),
@@ -150,18 +155,29 @@ DSL_RUNS = [
 
 
 def _dsl_errors(rows: list[dict[str, Any]]) -> None:
-    """Errors at t = 1 against the finest Re = 1e4 spectral reference among the rows (a coarser
-    reference is compared with it too: that is the reference's convergence)."""
-    refs = [r for r in rows if r["solver"] == "spectral" and r["re"] == 1e4]
-    if not refs:
-        return
-    ref = max(refs, key=lambda r: r["n"])
+    """Errors at t = 1 against the finest spectral reference of the same Re among the rows (a
+    coarser reference is compared with it too: that is the reference's convergence)."""
+    for re in {r["re"] for r in rows}:
+        refs = [r for r in rows if r["solver"] == "spectral" and r["re"] == re]
+        if refs:
+            _dsl_errors_against(max(refs, key=lambda r: r["n"]), rows)
+
+
+def _dsl_errors_against(ref: dict[str, Any], rows: list[dict[str, Any]]) -> None:
     for r in rows:
-        if r is ref or r["re"] != 1e4 or r["status"] != "completed":
+        if r is ref or r["re"] != ref["re"] or r["status"] != "completed":
             continue
         r["E_err_t1"] = r["E_k_t1"] / ref["E_k_t1"] - 1.0
         r["Z_err_t1"] = r["Z_t1"] / ref["Z_t1"] - 1.0
         r["reference"] = ref["label"]
+        # over the whole common time span: max |E - E_ref| / E_ref(0), |Z - Z_ref| / max Z_ref
+        a, b = _series(r["label"]), _series(ref["label"])
+        ok = b["t"] <= min(a["t"][-1], b["t"][-1]) + 1e-12
+        for key, col, norm in (("E_err_max", "E_k", b["E_k"][0]),
+                               ("Z_err_max", "enstrophy", np.max(b["enstrophy"][ok]))):
+            r[key] = float(np.max(np.abs(np.interp(b["t"][ok], a["t"], a[col])
+                                         - b[col][ok])) / norm)
+        r["t_compared"] = float(b["t"][ok][-1])
         r["verdict"] = r["verdict"].split("; E_k(1)")[0] + (
             f"; E_k(1) off by {100 * r['E_err_t1']:+.3g} %, enstrophy(1) by "
             f"{100 * r['Z_err_t1']:+.3g} % ({ref['label']})")
