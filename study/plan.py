@@ -114,11 +114,14 @@ def _fine(mesh: str) -> list[Run]:
     runs.append(Run("open050_LDOEM", 0.5, "LDOEM", n, t["T_1"], t["T_2"], f"{mesh}/spinup_050",
                     mesh=mesh, write_T=w))
     runs += [r for r in main if r.model != "LDOEM"]
-    ladder = [s for s in LADDERS[mesh] if s != n]
-    runs += [Run(f"ladder_{scale_name(s)}", 1.0, "LDOEM", s, t["T_1"],
-                 t["T_2"] if s < n else t["T_2_finest"], f"{mesh}/spinup_100", kind="ladder",
-                 mesh=mesh, write_T=w) for s in ladder]
+    ladder = [Run(f"ladder_{scale_name(s)}", 1.0, "LDOEM", s, t["T_1"],
+                  t["T_2"] if s < n else t["T_2_finest"], f"{mesh}/spinup_100", kind="ladder",
+                  mesh=mesh, write_T=w) for s in LADDERS[mesh] if s != n]
+    # the cheap runs first: the coarser ladder meshes and the stability sweep (minutes), then
+    # the finest mesh (about an hour)
+    runs += [r for r in ladder if r.scale < n]
     runs += _stability(mesh, n, t["T_map"])
+    runs += [r for r in ladder if r.scale > n]
     runs += [Run(f"open050_{m}", 0.5, m, n, t["T_1"], t["T_2"], f"{mesh}/spinup_050",
                  kind="extra", mesh=mesh, write_T=w) for m in MODELS if m != "LDOEM"]
     return runs
