@@ -439,7 +439,41 @@ def tables(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
                      f"{fmt(f['co_max'])} | {f['failure']['reason']} "
                      f"({f['failure']['log']}:{f['failure']['line']}) |")
     t["failures_table"] = "\n".join(lines) if len(lines) > 2 else "No run failed."
+    t.update(profile_rows(runs))
     return t
+
+
+def _main_runs(runs: dict[str, StudyRun]) -> list[StudyRun]:
+    """The main and extra runs, 100 % before 50 %, by model."""
+    return sorted((r for r in runs.values() if r.study["kind"] in ("main", "extra")),
+                  key=lambda r: (-r.summary["opening"], r.summary["model"]))
+
+
+def profile_rows(runs: dict[str, StudyRun]) -> dict[str, str]:
+    """Table rows of the axial shape, the tangential fits and the separation zone, one per
+    main run that exists (the prose around them need not change as runs are added)."""
+    ax, fit, sep = [], [], []
+    for r in _main_runs(runs):
+        s, cells = r.summary, []
+        for key in PROFILE_LINES:
+            if key in r.profiles:
+                x, vz, _ = r.profiles[key]
+                ratio = round(float(vz[int(np.argmin(np.abs(x)))]) / float(np.nanmax(vz)), 2)
+                cells.append(f"{axial_shape(ratio)} ({fmt(ratio, 2)})")
+            else:
+                cells.append("n/a")
+            lo, sb = s["lamb_oseen"][key], s["solid_body"][key]
+            better = {"lamb_oseen": "Lamb-Oseen", "solid_body": "solid-body"}.get(
+                s["better_fit"][key], "n/a")
+            fit.append(f"| {r.name} | {key} | {better} | {fmt(lo and lo['Omega'])} | "
+                       f"{fmt(lo and lo['c'])} | {fmt(lo and lo['rms'])} | "
+                       f"{fmt(sb and sb['Omega'])} | {fmt(sb and sb['rms'])} |")
+        ax.append(f"| {r.name} | " + " | ".join(cells) + " |")
+        zone = s["separation_zone_over_R"] or {}
+        sep.append(f"- {r.name}: {fmt(s['separation_length_over_R'])} "
+                   f"({fmt(zone.get('start'))}-{fmt(zone.get('end'))});")
+    return {"axial_rows": "\n".join(ax), "fit_rows": "\n".join(fit),
+            "sep_rows": "\n".join(sep)}
 
 
 # @{name}, as in templates/: braces alone stay free for the prose (LaTeX, shell).

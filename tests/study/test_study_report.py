@@ -85,3 +85,20 @@ def test_a_number_no_run_holds_is_refused():
     name = next(iter(runs))
     out = make_report.render(studies, template=f"@{{{mesh}.{name}.cells}}")
     assert re.search(rf"\b{runs[name].summary['cells']}\b", out)
+
+
+@pytest.mark.parametrize("mesh", MESHES)
+def test_fit_and_separation_rows_are_the_summaries(mesh):
+    runs = make_report.load_runs(STUDY / "runs" / mesh)
+    rows = make_report.profile_rows(runs)
+    summaries = _summaries(mesh)
+    for line in rows["fit_rows"].splitlines():
+        name, key, better, omega, c = [x.strip() for x in line.strip("|").split("|")][:5]
+        lo = summaries[name]["lamb_oseen"][key]
+        assert omega == (f"{lo['Omega']:.3g}" if lo else "n/a")
+        assert c == (f"{lo['c']:.3g}" if lo else "n/a")
+        assert better.replace("-", "_").lower() == (summaries[name]["better_fit"][key] or "n/a")
+    for line in rows["sep_rows"].splitlines():
+        name = line[2:].split(":")[0]
+        length = summaries[name]["separation_length_over_R"]
+        assert line.split(": ")[1].startswith(f"{length:.3g} " if length is not None else "n/a")
