@@ -108,6 +108,25 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None
     _publish(run, spec, case, out, init, info, failure)
 
 
+def status(run: Run, cases: Path) -> str:
+    """What --list shows of a run: its results, or how far its case got."""
+    out = STUDY / "runs" / run.key
+    if (out / "failure.json").exists():
+        return "failed (results kept)"
+    if (out / "stability.json").exists():
+        return json.loads((out / "stability.json").read_text())["outcome"]
+    if (out / "summary.json").exists():
+        return "done"
+    case = cases / run.key
+    if not (case / "case.json").exists():
+        return "not started"
+    from foamcases.runner import latest_time
+
+    t = latest_time(case)
+    spec = CaseSpec.from_dict(json.loads((case / "case.json").read_text())["spec"])
+    return f"case at T = {t / spec.t_scale:.3g} (resumes)" if t else "case written"
+
+
 def _finished(case: Path) -> bool:
     rj = case / "run.json"
     return rj.exists() and json.loads(rj.read_text())["status"] == "finished"
@@ -187,7 +206,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.list:
         for r in runs:
             print(f"{r.key:22s} {r.kind:9s} opening {r.opening:<4g} {r.model:6s} n {r.scale:<5g}"
-                  f" Co {r.max_co:<4g} T {r.T_1:g}-{r.T_2:g} from {r.map_from or '-'}")
+                  f" Co {r.max_co:<4g} T {r.T_1:g}-{r.T_2:g} from {r.map_from or '-':18s} "
+                  f"{status(r, Path(a.cases))}")
         return 0
     if a.only:
         names = set(a.only.split(","))

@@ -44,3 +44,20 @@ def test_coarse_plan_has_the_issue_runs():
     assert "coarse/open050_LDOEM" in names
     with pytest.raises(ValueError, match="study mesh must be one of"):
         plan("paper")
+
+
+def test_list_shows_each_runs_state(tmp_path, capsys):
+    from study import run_study
+
+    assert run_study.main(["--mesh", "tiny", "--list", "--cases", str(tmp_path)]) == 0
+    lines = {ln.split()[0]: ln for ln in capsys.readouterr().out.splitlines()}
+    for r in plan("tiny"):
+        out = run_study.STUDY / "runs" / r.key
+        want = ("done" if (out / "summary.json").exists() else
+                "failed" if (out / "failure.json").exists() else
+                "stable" if (out / "stability.json").exists() and "stable" in
+                (out / "stability.json").read_text() else None)
+        if want:
+            assert lines[r.key].rstrip().endswith(want) or want in lines[r.key], r.key
+        elif not (out / "stability.json").exists():
+            assert lines[r.key].endswith("not started"), r.key  # no case in tmp_path
