@@ -59,6 +59,20 @@ def keep(case: Path, out: Path, extra: dict) -> None:
         mon.write_text("\n".join(rows[:1] + rows[1::every]) + "\n")
         extra["monitor_csv_every_nth_step"] = every
     (out / "study_run.json").write_text(json.dumps(extra, indent=2) + "\n")
+    shrink_pngs(out)
+
+
+def shrink_pngs(folder: Path, colours: int = 128) -> None:
+    """Re-save a run's figures with a palette of `colours`: about 2.5 times smaller, so the
+    whole study stays within its size budget in git (30 MB); the plots look the same."""
+    from PIL import Image
+
+    for f in folder.glob("*.png"):
+        with Image.open(f) as im:
+            if im.mode == "P":
+                continue  # already shrunk
+            q = im.convert("RGB").quantize(colors=colours, method=Image.Quantize.MEDIANCUT)
+        q.save(f, optimize=True)
 
 
 def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None:
