@@ -76,6 +76,31 @@ def flux_thetaz_norm(
     return _fluxes(xyz, area, U, R, centre)[1] / (V_b**2 * np.pi * R**3)
 
 
+def flux_thetaz_resolved_turbulent_norm(
+    xyz: ArrayLike,
+    area: ArrayLike,
+    R2: ArrayLike,
+    R: float = 1.0,
+    V_b: float = 1.0,
+    centre: tuple[float, float] = (0.0, 0.0),
+) -> float:
+    """Angular-momentum flux of the resolved fluctuations, rho int <u_theta' u_z'> r dA, over
+    rho V_b^2 pi R^3: the part of F_theta_z that the mean field's flux leaves out.
+
+    R2: the mean of u' u' per face as VTK stores a symmetric tensor, columns xx, yy, zz,
+    xy, yz, xz (OpenFOAM's UPrime2Mean sampled to VTK; OpenFOAM's own order is xx xy xz yy
+    yz zz). <u_theta' u_z'> = -sin(theta) <u_x' u_z'> + cos(theta) <u_y' u_z'>.
+    """
+    p = np.asarray(xyz, dtype=float)
+    t = np.asarray(R2, dtype=float)
+    x, y = p[:, 0] - centre[0], p[:, 1] - centre[1]
+    r, th = np.hypot(x, y), np.arctan2(y, x)
+    inside = r <= R * (1.0 + 1e-9)
+    tz = -np.sin(th) * t[:, 5] + np.cos(th) * t[:, 4]
+    a = np.asarray(area, dtype=float)
+    return float(np.sum((tz * r * a)[inside])) / (V_b**2 * np.pi * R**3)
+
+
 def design_swirl(V_theta_i: float, V_r_i: float, h: float, R: float = 1.0) -> float:
     """Design swirl number S_d = (V_theta,i / V_r,i) * 2R / (4h)."""
     return (V_theta_i / V_r_i) * 2.0 * R / (4.0 * h)

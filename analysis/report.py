@@ -84,6 +84,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         "centre_slope": {k: None for k in PROFILE_LINES},
         "axial_vorticity_centre": {k: None for k in PROFILE_LINES},
         "swirl_number_sem": None,
+        "F_theta_z_turb_norm": None,  # the resolved fluctuations' share of F_theta_z
         "nut_over_nu": None,  # area mean of the averaged subgrid viscosity per plane / nu
         "nut_over_nu_regions": None,  # the same on the meridional plane, by region
         "separation_length_over_R": None,
@@ -109,11 +110,14 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
 
     # -- planes: S(z) and fluxes from the mean field
     if t_mean is not None:
-        S, fzz, ftz, nut = [], [], [], []
+        S, fzz, ftz, nut, ftz_turb = [], [], [], [], []
         for k in range(len(rec["planes_z_over_R"])):
             try:
                 p = read_plane(case, f"z{k}", t_mean)
                 U = p.fields["UMean"]
+                if "UPrime2Mean" in p.fields:
+                    ftz_turb.append(_finite(measures.flux_thetaz_resolved_turbulent_norm(
+                        p.xyz, p.area, p.fields["UPrime2Mean"], R=R, V_b=V_b)))
                 if "nutMean" in p.fields:  # the subgrid viscosity the model carried
                     nut.append(_finite(float(np.sum(p.fields["nutMean"] * p.area)
                                              / np.sum(p.area) / der["nu"])))
@@ -127,6 +131,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
                 notes[f"plane_z{k}"] = str(exc)
         s["swirl_number"], s["F_zz_norm"], s["F_theta_z_norm"] = S, fzz, ftz
         s["nut_over_nu"] = nut if len(nut) == len(S) else None
+        s["F_theta_z_turb_norm"] = ftz_turb if len(ftz_turb) == len(S) else None
         s["swirl_number_sem"] = swirl_sampling_error(case, rec, spec, t_scale, notes)
     else:
         for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):

@@ -23,6 +23,7 @@ from analysis.measures import (
     fit_lamb_oseen,
     fit_solid_body,
     flux_thetaz_norm,
+    flux_thetaz_resolved_turbulent_norm,
     flux_zz_norm,
     integral_time_scale,
     lamb_oseen,
@@ -174,6 +175,30 @@ def test_plug_flow_solid_body_on_random_triangles():
     S_exact = Omega * R / (2 * V_b)
     assert abs(S / S_exact - 1) <= quad_tol + abs(S_poly / S_exact - 1)
     assert abs(flux_zz_norm(xyz, area, U, R, V_b) - 1) <= 2 * (1 - A_p / (np.pi * R**2))
+
+
+def test_resolved_turbulent_angular_momentum_flux_of_a_known_correlation():
+    """<u_theta' u_z'> = c r/R on a fine polar disc, written as the Cartesian tensor in VTK's
+    column order: the flux is (c / R) int r^2 dA / (pi R^3) = c / 2 (V_b = 1). A tensor in
+    OpenFOAM's own order (xy, xz in columns 1, 2) gives another value: the order matters."""
+    R, c = 0.7, 0.013
+    rr = np.linspace(0, R, 401)
+    tt = np.linspace(0, 2 * np.pi, 721)
+    rc, tc = 0.5 * (rr[1:] + rr[:-1]), 0.5 * (tt[1:] + tt[:-1])
+    Rg, Tg = np.meshgrid(rc, tc, indexing="ij")
+    area = (0.5 * (rr[1:] ** 2 - rr[:-1] ** 2))[:, None] * np.diff(tt)[None, :]
+    xyz = np.stack([Rg * np.cos(Tg), Rg * np.sin(Tg), np.zeros_like(Rg)], -1).reshape(-1, 3)
+    tz = c * Rg / R
+    t = np.zeros((Rg.size, 6))
+    t[:, 0] = t[:, 1] = t[:, 2] = 0.05  # normal stresses do not enter
+    t[:, 5] = (-np.sin(Tg) * tz).ravel()  # xz
+    t[:, 4] = (np.cos(Tg) * tz).ravel()  # yz
+    t[:, 3] = 0.02  # xy does not enter
+    got = flux_thetaz_resolved_turbulent_norm(xyz, area.ravel(), t, R=R)
+    assert got == pytest.approx(c / 2, rel=1e-5)  # midpoint rule in r
+    foam_order = t[:, [0, 3, 5, 1, 4, 2]]
+    assert abs(flux_thetaz_resolved_turbulent_norm(xyz, area.ravel(), foam_order, R=R)
+               - c / 2) > 0.1 * c / 2
 
 
 def test_design_swirl_thesis_numbers_and_delta():
