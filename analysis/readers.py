@@ -101,7 +101,34 @@ def read_plane(case: Path, name: str, time: str) -> Plane:
     sized = mesh.compute_cell_sizes(length=False, area=True, volume=False)
     xyz = np.asarray(mesh.cell_centers().points, dtype=float)
     fields = {k: np.asarray(mesh.cell_data[k], dtype=float) for k in mesh.cell_data.keys()}
-    return Plane(xyz, np.asarray(sized.cell_data["Area"], dtype=float), fields)
+    return merge_duplicate_faces(
+        Plane(xyz, np.asarray(sized.cell_data["Area"], dtype=float), fields))
+
+
+def merge_duplicate_faces(p: Plane) -> Plane:
+    """One polygon per place. A cutting plane that falls on mesh faces returns such a face once
+    for each of its two cells (same centroid, same area), which would count its area twice
+    (the coarse 50 % mesh's z_4 cut came out 1.20 pi R^2). The copies are merged into one
+    polygon carrying the mean of the cells' values: the face's interpolated value."""
+    scale = float(np.max(np.abs(p.xyz))) or 1.0
+    key = np.round(p.xyz / scale, 9)
+    _, first, inv, cnt = np.unique(key, axis=0, return_index=True, return_inverse=True,
+                                   return_counts=True)
+    if cnt.max() == 1:
+        return p
+    inv = inv.ravel()
+    order = np.argsort(first)  # keep the file's order of first appearance
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+
+    def mean(v: np.ndarray) -> np.ndarray:
+        flat = v.reshape(v.shape[0], -1)
+        out = np.zeros((cnt.size, flat.shape[1]))
+        np.add.at(out, inv, flat)
+        return (out / cnt[:, None])[order].reshape((cnt.size, *v.shape[1:]))
+
+    return Plane(p.xyz[first][order], p.area[first][order],
+                 {k: mean(v) for k, v in p.fields.items()})
 
 
 def read_line(case: Path, name: str, time: str) -> Line:

@@ -85,6 +85,8 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         "axial_vorticity_centre": {k: None for k in PROFILE_LINES},
         "swirl_number_sem": None,
         "F_theta_z_turb_norm": None,  # the resolved fluctuations' share of F_theta_z
+        "plane_area_norm": None,  # cut area / pi R^2 per plane
+        "volume_flux_norm": None,  # mean field's volume flux / (pi R^2 V_b) per plane
         "nut_over_nu": None,  # area mean of the averaged subgrid viscosity per plane / nu
         "nut_over_nu_regions": None,  # the same on the meridional plane, by region
         "separation_length_over_R": None,
@@ -110,11 +112,15 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
 
     # -- planes: S(z) and fluxes from the mean field
     if t_mean is not None:
-        S, fzz, ftz, nut, ftz_turb = [], [], [], [], []
+        S, fzz, ftz, nut, ftz_turb, qn, an = [], [], [], [], [], [], []
         for k in range(len(rec["planes_z_over_R"])):
             try:
                 p = read_plane(case, f"z{k}", t_mean)
                 U = p.fields["UMean"]
+                # self-checks of the cut: its area and the mean field's volume flux, both 1
+                # for an exact cut (continuity); their error bounds that of the fluxes
+                an.append(_finite(float(np.sum(p.area)) / (np.pi * R**2)))
+                qn.append(_finite(float(np.sum(U[:, 2] * p.area)) / (np.pi * R**2 * V_b)))
                 if "UPrime2Mean" in p.fields:
                     ftz_turb.append(_finite(measures.flux_thetaz_resolved_turbulent_norm(
                         p.xyz, p.area, p.fields["UPrime2Mean"], R=R, V_b=V_b)))
@@ -132,6 +138,8 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         s["swirl_number"], s["F_zz_norm"], s["F_theta_z_norm"] = S, fzz, ftz
         s["nut_over_nu"] = nut if len(nut) == len(S) else None
         s["F_theta_z_turb_norm"] = ftz_turb if len(ftz_turb) == len(S) else None
+        s["plane_area_norm"] = an if len(an) == len(S) else None
+        s["volume_flux_norm"] = qn if len(qn) == len(S) else None
         s["swirl_number_sem"] = swirl_sampling_error(case, rec, spec, t_scale, notes)
     else:
         for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):

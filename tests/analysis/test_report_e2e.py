@@ -107,6 +107,8 @@ def test_fluxes_obey_continuity_and_cauchy_schwarz(report):
             fzz = s["F_zz_norm"][k] * math.pi  # back to rho V_b^2 units
             assert fzz >= q**2 / a * (1 - 1e-9)
             assert fzz == pytest.approx(float(np.sum(uz**2 * p.area)), rel=1e-6)
+            assert s["volume_flux_norm"][k] == pytest.approx(q / math.pi, rel=1e-9)
+            assert s["plane_area_norm"][k] == pytest.approx(a / math.pi, rel=1e-9)
 
 
 def test_coarser_copy_is_compared_with_the_finer_case(report):
