@@ -261,8 +261,9 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         v[f"{p}.wall_min"] = fmt(r.run["total"]["wall_s"] / 60)
         v[f"{p}.co_max"] = fmt(r.co_max)
         for k, z in enumerate(s["planes_z_over_R"]):
-            for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):
-                vals = s[key]
+            for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm", "F_theta_z_turb_norm",
+                        "volume_flux_norm", "plane_area_norm"):
+                vals = s.get(key)
                 v[f"{p}.{key}.z{k}"] = fmt(vals[k] if vals else None)
             v[f"z{k}"] = fmt(z)
         for key in PROFILE_LINES:
