@@ -91,12 +91,10 @@ def flux_thetaz_resolved_turbulent_norm(
     xy, yz, xz (OpenFOAM's UPrime2Mean sampled to VTK; OpenFOAM's own order is xx xy xz yy
     yz zz). <u_theta' u_z'> = -sin(theta) <u_x' u_z'> + cos(theta) <u_y' u_z'>.
     """
-    p = np.asarray(xyz, dtype=float)
     t = np.asarray(R2, dtype=float)
-    x, y = p[:, 0] - centre[0], p[:, 1] - centre[1]
-    r, th = np.hypot(x, y), np.arctan2(y, x)
+    # (<u_x'u_z'>, <u_y'u_z'>) turned like a vector: its theta component is <u_theta' u_z'>
+    r, _, _, tz, _ = to_cylindrical(xyz, t[:, [5, 4, 2]], centre)
     inside = r <= R * (1.0 + 1e-9)
-    tz = -np.sin(th) * t[:, 5] + np.cos(th) * t[:, 4]
     a = np.asarray(area, dtype=float)
     return float(np.sum((tz * r * a)[inside])) / (V_b**2 * np.pi * R**3)
 
