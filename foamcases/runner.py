@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .dictionaries import read_case
 from .initial import is_mapped, map_fields
-from .logs import LogState
+from .logs import LogState, parse_log
 from .spec import CaseSpec
 
 FOAM_ENV = {
@@ -216,6 +216,31 @@ def run_solver(
                         st.dt or spec.dt_initial)
 
 
+def unrecorded_solver_run(case: Path, np_: int) -> dict | None:
+    """The cost of a solver log that run.json does not account for (a run killed part-way).
+
+    A finished or failed run writes run.json after its log, so a log.pisoFoam newer than
+    run.json (or without one) is a run that was stopped from outside.
+    """
+    log = case / "log.pisoFoam"
+    run_json = case / "run.json"
+    if not log.exists() or (run_json.exists()
+                            and run_json.stat().st_mtime >= log.stat().st_mtime):
+        return None
+    st = parse_log(log.read_text(errors="replace"))
+    if st.steps == 0:
+        return None
+    i = 1
+    while (case / f"log.pisoFoam.{i}").exists():
+        i += 1
+    return {"status": "interrupted", "cells": None, "ranks": np_, "steps": st.steps,
+            "end_time": st.time, "wall_s": round(st.clock_s or 0.0, 3),
+            "cpu_s": round((st.execution_s or 0.0) * np_, 3), "total_wall_s": None,
+            "co_max_seen": st.co_max_seen, "dt": st.dt,
+            # run_solver moves the old log to this name before it starts
+            "log": f"log.pisoFoam.{i}"}
+
+
 def _decomposed(case: Path, np_: int) -> bool:
     """Every rank's mesh is there (a finished decomposePar)."""
     log = case / "log.decomposePar"
@@ -262,6 +287,16 @@ def run_case(
     if spec.np > 1 and not _decomposed(case, spec.np):
         # -force: a decomposition left half-done by an interrupted run is redone, not reused.
         _run_simple(case, "decomposePar", ["decomposePar", "-force"], log_fn)
+    history = []
+    run_json = case / "run.json"
+    if run_json.exists():
+        history = json.loads(run_json.read_text()).get("history", [])
+    lost = unrecorded_solver_run(case, spec.np)
+    if lost is not None:
+        # A run killed part-way wrote no run.json; its steps still cost core hours.
+        history.append(lost)
+        log_fn(f"  the interrupted solver run in {lost['log']} ({lost['steps']} steps, "
+               f"{lost['wall_s']:.0f} s) is added to run.json's history")
     res = run_solver(case, spec, progress=progress, log_fn=log_fn)
     if spec.np > 1:
         _run_simple(case, "reconstructPar", ["reconstructPar", "-newTimes"], log_fn)
@@ -280,10 +315,6 @@ def run_case(
         "dt": res.dt,
         "log": res.log.name,
     }
-    history = []
-    run_json = case / "run.json"
-    if run_json.exists():
-        history = json.loads(run_json.read_text()).get("history", [])
     history.append(info)
     total = {
         "steps": sum(h["steps"] for h in history),

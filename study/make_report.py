@@ -106,6 +106,11 @@ def ladder_errors(runs: dict[str, StudyRun]) -> list[dict]:
         d = by_name.get(r.name, {})
         rows.append({"name": r.name, "scale": r.study["scale"], "cells": r.summary["cells"],
                      "steps": r.steps, "core_hours": r.core_hours,
+                     # runs of a ladder may cover different spans of T (the finest is
+                     # shorter), so cost is also compared per flow-through time
+                     "core_h_per_T": r.core_hours / (r.study["T_2"] - r.study["T_start"]),
+                     "S_sem_max": max((e for e in _sem(r.summary) if e is not None),
+                                      default=None),
                      "S_err": d.get("S_max_abs_diff"),
                      **{f"{k}_Vz": d.get(f"{k}_Vz_rms_diff") for k in PROFILE_LINES},
                      **{f"{k}_Vt": d.get(f"{k}_Vtheta_rms_diff") for k in PROFILE_LINES},
@@ -348,6 +353,8 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         q = f"ladder.{row['name']}"
         v[f"{q}.S_err"] = fmt(row["S_err"], 2)
         v[f"{q}.core_h"] = fmt(row["core_hours"], 2)
+        v[f"{q}.core_h_per_T"] = fmt(row["core_h_per_T"], 2)
+        v[f"{q}.S_sem_max"] = fmt(row["S_sem_max"], 2)
         v[f"{q}.cells"] = fmt(row["cells"])
         for k in PROFILE_LINES:
             v[f"{q}.Vz.{k}"] = fmt(row[f"{k}_Vz"], 2)
@@ -358,17 +365,17 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         v["ladder.finest"] = finest["name"]
         for tol in (0.005, 0.01, 0.02, 0.05):
             ok = [r for r in rows if r["S_err"] is not None and r["S_err"] <= tol]
-            best = min(ok, key=lambda r: r["core_hours"]) if ok else None
+            best = min(ok, key=lambda r: r["core_h_per_T"]) if ok else None
             v[f"ladder.cheapest_for_S.{tol:g}"] = (
-                f"{best['name']} ({best['cells']} cells, {fmt(best['core_hours'], 2)} core h)"
+                f"{best['name']} ({best['cells']} cells, {fmt(best['core_h_per_T'], 2)} core h/T)"
                 if best else f"none coarser than {finest['name']}")
         for tol in (0.02, 0.05, 0.1):
             ok = [r for r in rows if r["S_err"] is not None and all(
                 r[f"{k}_{c}"] is not None and r[f"{k}_{c}"] <= tol
                 for k in PROFILE_LINES for c in ("Vz", "Vt"))]
-            best = min(ok, key=lambda r: r["core_hours"]) if ok else None
+            best = min(ok, key=lambda r: r["core_h_per_T"]) if ok else None
             v[f"ladder.cheapest_for_profiles.{tol:g}"] = (
-                f"{best['name']} ({best['cells']} cells, {fmt(best['core_hours'], 2)} core h)"
+                f"{best['name']} ({best['cells']} cells, {fmt(best['core_h_per_T'], 2)} core h/T)"
                 if best else f"none coarser than {finest['name']}")
     stable = [st for st in stab if st["outcome"] == "stable"]
     failed = [st for st in stab if st["outcome"] != "stable"]
@@ -417,13 +424,14 @@ def tables(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
             f"{fmt(S[6])} | {fmt((s['stat_error'] or {}).get('eps'))} |")
     t["runs_table"] = "\n".join(lines)
     lines = [f"| {mesh} run | scale (cells/R) | cells | steps | core h | max abs S diff "
-             "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 |",
-             "|---|---:|---:|---:|---:|---:|---|---|"]
+             "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 | core h per T | S std. error (max) |",
+             "|---|---:|---:|---:|---:|---:|---|---|---:|---:|"]
     for row in ladder_errors(runs):
         vz = " / ".join(fmt(row[f"{k}_Vz"]) for k in PROFILE_LINES)
         vt = " / ".join(fmt(row[f"{k}_Vt"]) for k in PROFILE_LINES)
         lines.append(f"| {row['name']} | {fmt(row['scale'])} | {row['cells']} | {row['steps']} "
-                     f"| {fmt(row['core_hours'])} | {fmt(row['S_err'])} | {vz} | {vt} |")
+                     f"| {fmt(row['core_hours'])} | {fmt(row['S_err'])} | {vz} | {vt} "
+                     f"| {fmt(row['core_h_per_T'])} | {fmt(row['S_sem_max'], 2)} |")
     t["ladder_table"] = "\n".join(lines)
     lines = ["| run | max Co asked | dt | steps | T reached | max Co seen | outcome |",
              "|---|---:|---:|---:|---:|---:|---|"]

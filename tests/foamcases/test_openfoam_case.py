@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -12,7 +13,7 @@ import pyvista as pv
 
 from foamcases.build import build_models
 from foamcases.dictionaries import write_case
-from foamcases.runner import RunError, run_case
+from foamcases.runner import RunError, foam_env, run_case
 from foamcases.spec import PLANES_Z_OVER_R, CaseSpec
 
 pytestmark = pytest.mark.openfoam
@@ -154,6 +155,39 @@ def test_rerun_refused_then_resume_continues_from_latest_time(tmp_path):
                                  re.M).group(1))
     assert 0.3 < first_time < 0.32  # continued, not restarted
     assert (case / "log.pisoFoam.1").exists()  # the first run's log is kept
+
+
+def test_resume_after_a_killed_run_counts_its_steps(tmp_path):
+    # A runner killed part-way writes no run.json: pisoFoam run bare to t = 0.3 leaves the
+    # same state. Its steps and clock time must enter run.json's history on resume.
+    import subprocess
+
+    spec = CaseSpec(**SHORT, opening=1.0, model="OEM")
+    case = write_case(spec, tmp_path / "c")
+    cd = case / "system/controlDict"
+    full = cd.read_text()
+    cd.write_text(re.sub(r"^endTime\s+\S+;", "endTime 0.3;", full, flags=re.M))
+    for tool in ("blockMesh", "pisoFoam"):
+        with (case / f"log.{tool}").open("w") as fh:
+            assert subprocess.call([tool], cwd=case, stdout=fh, stderr=subprocess.STDOUT,
+                                   env=foam_env()) == 0
+    killed = (case / "log.pisoFoam").read_text()
+    killed_steps = len(re.findall(r"^Time = ", killed, re.M))
+    clock = float(re.findall(r"ClockTime = (\S+) s", killed)[-1])
+    cd.write_text(full)
+    info = run_case(case, resume=True, progress=False, log_fn=lambda s: None)
+    rec = json.loads((case / "run.json").read_text())
+    lost, done = rec["history"]
+    assert lost["status"] == "interrupted" and lost["log"] == "log.pisoFoam.1"
+    assert lost["steps"] == killed_steps > 10 and lost["wall_s"] == pytest.approx(clock)
+    assert lost["end_time"] == pytest.approx(0.3, rel=1e-5)
+    assert done["steps"] == info["steps"] == len(
+        re.findall(r"^Time = ", (case / "log.pisoFoam").read_text(), re.M))
+    assert rec["total"]["steps"] == killed_steps + info["steps"]
+    # A second resume of the finished case adds no phantom entry.
+    again = run_case(case, resume=True, progress=False, log_fn=lambda s: None)
+    rec2 = json.loads((case / "run.json").read_text())
+    assert len(rec2["history"]) == 3 and rec2["history"][-1]["steps"] == again["steps"]
 
 
 def test_runaway_courant_number_stops_with_reason_and_log(tmp_path):
