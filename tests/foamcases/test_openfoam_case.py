@@ -137,13 +137,18 @@ def test_parallel_run_reconstructs_its_times(runs):
     assert written[-1] == pytest.approx(spec.end_time, rel=1e-5)
 
 
-def test_rerun_refused_then_resume_continues_from_latest_time(tmp_path):
-    spec = CaseSpec(**SHORT, opening=1.0, model="OEM")
-    case = write_case(spec, tmp_path / "c")
+def _short_case_ending_early(tmp_path: Path) -> tuple[Path, Path, str]:
+    """A SHORT case whose controlDict ends at t = 0.3 (half way); returns the full dict too."""
+    case = write_case(CaseSpec(**SHORT, opening=1.0, model="OEM"), tmp_path / "c")
     cd = case / "system/controlDict"
     full = cd.read_text()
-    # Stop the first run half way (as an interrupted run would), then resume to the end.
     cd.write_text(re.sub(r"^endTime\s+\S+;", "endTime 0.3;", full, flags=re.M))
+    return case, cd, full
+
+
+def test_rerun_refused_then_resume_continues_from_latest_time(tmp_path):
+    # Stop the first run half way (as an interrupted run would), then resume to the end.
+    case, cd, full = _short_case_ending_early(tmp_path)
     first = run_case(case, progress=False, log_fn=lambda s: None)
     assert first["status"] == "stopped" and first["end_time"] == pytest.approx(0.3, rel=1e-5)
     cd.write_text(full)
@@ -162,11 +167,7 @@ def test_resume_after_a_killed_run_counts_its_steps(tmp_path):
     # same state. Its steps and clock time must enter run.json's history on resume.
     import subprocess
 
-    spec = CaseSpec(**SHORT, opening=1.0, model="OEM")
-    case = write_case(spec, tmp_path / "c")
-    cd = case / "system/controlDict"
-    full = cd.read_text()
-    cd.write_text(re.sub(r"^endTime\s+\S+;", "endTime 0.3;", full, flags=re.M))
+    case, cd, full = _short_case_ending_early(tmp_path)
     for tool in ("blockMesh", "pisoFoam"):
         with (case / f"log.{tool}").open("w") as fh:
             assert subprocess.call([tool], cwd=case, stdout=fh, stderr=subprocess.STDOUT,
