@@ -111,11 +111,18 @@ def ladder_errors(runs: dict[str, StudyRun]) -> list[dict]:
                      "core_h_per_T": r.core_hours / (r.study["T_2"] - r.study["T_start"]),
                      "S_sem_max": max((e for e in _sem(r.summary) if e is not None),
                                       default=None),
+                     # the cuts' own error: their volume flux over the inflow, z_1..z_6
+                     "Q_range": _q_range(r.summary),
                      "S_err": d.get("S_max_abs_diff"),
                      **{f"{k}_Vz": d.get(f"{k}_Vz_rms_diff") for k in PROFILE_LINES},
                      **{f"{k}_Vt": d.get(f"{k}_Vtheta_rms_diff") for k in PROFILE_LINES},
                      "against": d.get("against")})
     return rows
+
+
+def _q_range(summary: dict) -> tuple[float, float] | None:
+    q = [x for x in (summary.get("volume_flux_norm") or [])[1:] if x is not None]
+    return (min(q), max(q)) if q else None
 
 
 def fmt(v, nd: int = 3) -> str:
@@ -424,14 +431,17 @@ def tables(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
             f"{fmt(S[6])} | {fmt((s['stat_error'] or {}).get('eps'))} |")
     t["runs_table"] = "\n".join(lines)
     lines = [f"| {mesh} run | scale (cells/R) | cells | steps | core h | max abs S diff "
-             "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 | core h per T | S std. error (max) |",
-             "|---|---:|---:|---:|---:|---:|---|---|---:|---:|"]
+             "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 | core h per T | S std. error (max) "
+             "| cut Q z1..z6 |",
+             "|---|---:|---:|---:|---:|---:|---|---|---:|---:|---|"]
     for row in ladder_errors(runs):
         vz = " / ".join(fmt(row[f"{k}_Vz"]) for k in PROFILE_LINES)
         vt = " / ".join(fmt(row[f"{k}_Vt"]) for k in PROFILE_LINES)
+        q = "n/a" if row["Q_range"] is None else "-".join(fmt(x) for x in row["Q_range"])
         lines.append(f"| {row['name']} | {fmt(row['scale'])} | {row['cells']} | {row['steps']} "
                      f"| {fmt(row['core_hours'])} | {fmt(row['S_err'])} | {vz} | {vt} "
-                     f"| {fmt(row['core_h_per_T'])} | {fmt(row['S_sem_max'], 2)} |")
+                     f"| {fmt(row['core_h_per_T'])} | {fmt(row['S_sem_max'], 2)} "
+                     f"| {q} |")
     t["ladder_table"] = "\n".join(lines)
     lines = ["| run | max Co asked | dt | steps | T reached | max Co seen | outcome |",
              "|---|---:|---:|---:|---:|---:|---|"]

@@ -65,6 +65,14 @@ def test_ladder_errors_recomputed_from_the_summaries(mesh):
     assert {r[0] for r in rows} == set(ladder)
     finest = max(ladder, key=lambda n: summaries[n]["cells"])
     for r in rows:
+        d = STUDY / "runs" / mesh / r[0]
+        cpu_h = json.loads((d / "run.json").read_text())["total"]["cpu_s"] / 3600
+        study = json.loads((d / "study_run.json").read_text())
+        assert float(r[8]) == pytest.approx(cpu_h / (study["T_2"] - study["T_start"]),
+                                            rel=5e-3)
+        q = summaries[r[0]]["volume_flux_norm"][1:]
+        assert [float(x) for x in r[10].split("-")] == pytest.approx([min(q), max(q)],
+                                                                    rel=5e-3)
         if r[0] == finest:
             assert r[5] == "n/a"
             continue
