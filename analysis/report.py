@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import figures, measures
+from . import facelayers, figures, measures
 from .cylindrical import vortex_centre_line
 from .readers import (
     MissingData,
@@ -141,6 +141,18 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         s["plane_area_norm"] = an if len(an) == len(S) else None
         s["volume_flux_norm"] = qn if len(qn) == len(S) else None
         s["swirl_number_sem"] = swirl_sampling_error(case, rec, spec, t_scale, notes)
+        faces = face_layer_fluxes(case, rec, spec, der, t_mean, t_scale, notes)
+        if faces is not None:
+            # The face layers keep continuity (their volume flux is the inflow's to a
+            # fraction of a per cent), the cuts do not: the layers' fluxes are the measure,
+            # the cuts' are kept under "cut" for comparison.
+            s["cut"] = {k: s[k] for k in ("swirl_number", "F_zz_norm", "F_theta_z_norm",
+                                          "volume_flux_norm", "plane_area_norm",
+                                          "swirl_number_sem")}
+            s.update(faces)
+            s["flux_source"] = "face layers"
+        else:
+            s["flux_source"] = "cuts"
     else:
         for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm"):
             notes[key] = "no mean field sampled yet (the run has not reached T_1)"
@@ -278,6 +290,61 @@ def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,
         mean_inst.append(_finite(float(v.mean())) if ok else None)
     return {"sem": sem, "lag1_correlation": r1s, "mean_of_samples": mean_inst,
             "samples": len(times), "interval_T": (float(times[1]) - float(times[0])) / t_scale}
+
+
+def face_layer_fluxes(case: Path, rec: dict, spec: dict, der: dict, t_mean: str,
+                      t_scale: float, notes: dict) -> dict | None:
+    """S, the momentum fluxes and the volume flux on the layer of mesh faces nearest each
+    plane (analysis.facelayers), from the reconstructed fields of the case's time folders;
+    None (with the reason in notes) where the case has no such fields."""
+    R, V_b = spec["R"], der["V_b"]
+    try:
+        mesh = facelayers.read_polymesh(case)
+        ncell = mesh.cell_centres.shape[0]
+        layers = [facelayers.face_layer(mesh, z * R) for z in rec["planes_z_over_R"]]
+        U = facelayers.read_internal_field(Path(case) / t_mean / "UMean", ncell)
+    except (MissingData, OSError, ValueError) as exc:
+        notes["face_layers"] = f"fluxes from the cuts: {exc}"
+        return None
+    out: dict = {"face_layer_z_over_R": [lay.z / R for lay in layers]}
+    S, fzz, ftz, qn, an = [], [], [], [], []
+    for lay in layers:
+        p = facelayers.layer_plane(mesh, lay, {"UMean": U})
+        Um = p.fields["UMean"]
+        an.append(_finite(float(np.sum(p.area)) / (np.pi * R**2)))
+        qn.append(_finite(float(np.sum(Um[:, 2] * p.area)) / (np.pi * R**2 * V_b)))
+        S.append(_finite(measures.swirl_number(p.xyz, p.area, Um, R=R)))
+        fzz.append(_finite(measures.flux_zz_norm(p.xyz, p.area, Um, R=R, V_b=V_b)))
+        ftz.append(_finite(measures.flux_thetaz_norm(p.xyz, p.area, Um, R=R, V_b=V_b)))
+    out.update(swirl_number=S, F_zz_norm=fzz, F_theta_z_norm=ftz, volume_flux_norm=qn,
+               plane_area_norm=an)
+    # Sampling error from the instantaneous U of every time folder in the window.
+    times = [t for t in sample_times(case, "planes")
+             if spec["T_1"] < float(t) / t_scale <= spec["T_2"] + 1e-9
+             and (Path(case) / t / "U").exists()]
+    if len(times) < 3:
+        notes["swirl_number_sem"] = (f"only {len(times)} time folders with U in the window "
+                                     "(need 3)")
+        out["swirl_number_sem"] = None
+        return out
+    inst = np.full((len(times), len(layers)), np.nan)
+    for i, t in enumerate(times):
+        u = facelayers.read_internal_field(Path(case) / t / "U", ncell)
+        for k, lay in enumerate(layers):
+            p = facelayers.layer_plane(mesh, lay, {"U": u})
+            inst[i, k] = measures.swirl_number(p.xyz, p.area, p.fields["U"], R=R)
+    sem, r1s, mean_inst = [], [], []
+    for k in range(len(layers)):
+        v = inst[:, k][np.isfinite(inst[:, k])]
+        ok = len(v) >= 3
+        e, r1 = measures.mean_standard_error(v) if ok else (None, None)
+        sem.append(_finite(e) if ok else None)
+        r1s.append(_finite(r1) if ok else None)
+        mean_inst.append(_finite(float(v.mean())) if ok else None)
+    out["swirl_number_sem"] = {
+        "sem": sem, "lag1_correlation": r1s, "mean_of_samples": mean_inst,
+        "samples": len(times), "interval_T": (float(times[1]) - float(times[0])) / t_scale}
+    return out
 
 
 # ---------------------------------------------------------------------------------------

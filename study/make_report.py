@@ -111,7 +111,7 @@ def ladder_errors(runs: dict[str, StudyRun]) -> list[dict]:
                      "core_h_per_T": r.core_hours / (r.study["T_2"] - r.study["T_start"]),
                      "S_sem_max": max((e for e in _sem(r.summary) if e is not None),
                                       default=None),
-                     # the cuts' own error: their volume flux over the inflow, z_1..z_6
+                     # the fluxes' own error: their volume flux over the inflow, z_1..z_6
                      "Q_range": _q_range(r.summary),
                      "S_err": d.get("S_max_abs_diff"),
                      **{f"{k}_Vz": d.get(f"{k}_Vz_rms_diff") for k in PROFILE_LINES},
@@ -272,11 +272,18 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         v[f"{p}.core_h"] = fmt(r.core_hours)
         v[f"{p}.wall_min"] = fmt(r.run["total"]["wall_s"] / 60)
         v[f"{p}.co_max"] = fmt(r.co_max)
+        cut = s.get("cut") or {}
+        layer_z = s.get("face_layer_z_over_R") or []
         for k, z in enumerate(s["planes_z_over_R"]):
             for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm", "F_theta_z_turb_norm",
                         "volume_flux_norm", "plane_area_norm"):
                 vals = s.get(key)
                 v[f"{p}.{key}.z{k}"] = fmt(vals[k] if vals else None)
+                # the plane cuts' own numbers, where the face layers gave the headline ones
+                vals = cut.get(key)
+                v[f"{p}.cut.{key}.z{k}"] = fmt(vals[k] if vals else None)
+            if layer_z:
+                v[f"{p}.layer_z.z{k}"] = fmt(layer_z[k])
             v[f"z{k}"] = fmt(z)
         for key in PROFILE_LINES:
             lo, sb = s["lamb_oseen"][key], s["solid_body"][key]
@@ -303,6 +310,10 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
             v[f"{p}.nut.{name}"] = fmt(x)
         for k, e in enumerate(_sem(s)):
             v[f"{p}.S_sem.z{k}"] = fmt(e, 2)
+        if cut:
+            for k, e in enumerate(_sem({**cut, "planes_z_over_R": s["planes_z_over_R"]})):
+                v[f"{p}.cut.S_sem.z{k}"] = fmt(e, 2)
+        v[f"{p}.flux_source"] = s.get("flux_source", "cuts")
         S = s["swirl_number"]
         if S and S[1] and S[6] is not None:
             v[f"{p}.S_ratio_61"] = fmt(S[6] / S[1], 2)
@@ -432,7 +443,7 @@ def tables(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
     t["runs_table"] = "\n".join(lines)
     lines = [f"| {mesh} run | scale (cells/R) | cells | steps | core h | max abs S diff "
              "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 | core h per T | S std. error (max) "
-             "| cut Q z1..z6 |",
+             "| Q z1..z6 |",
              "|---|---:|---:|---:|---:|---:|---|---|---:|---:|---|"]
     for row in ladder_errors(runs):
         vz = " / ".join(fmt(row[f"{k}_Vz"]) for k in PROFILE_LINES)

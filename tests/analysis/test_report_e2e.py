@@ -95,7 +95,8 @@ def test_fluxes_obey_continuity_and_cauchy_schwarz(report):
     # flow), with Q the volume flux of the mean field through the plane, which is pi R^2 V_b.
     cases, _, summary = report
     for case in cases:
-        s = summary[case.name]
+        # the cuts' numbers, kept under "cut" where the face layers gave the fluxes
+        s = {**summary[case.name], **summary[case.name].get("cut", {})}
         t = next(p.name for p in (case / "postProcessing/planes").iterdir()
                  if float(p.name) == s["sample_time"])
         for k in range(1, 7):
@@ -109,6 +110,32 @@ def test_fluxes_obey_continuity_and_cauchy_schwarz(report):
             assert fzz == pytest.approx(float(np.sum(uz**2 * p.area)), rel=1e-6)
             assert s["volume_flux_norm"][k] == pytest.approx(q / math.pi, rel=1e-9)
             assert s["plane_area_norm"][k] == pytest.approx(a / math.pi, rel=1e-9)
+
+
+def test_face_layer_fluxes_keep_continuity(report):
+    # The layers' volume flux is the inflow, pi R^2 V_b, to the interpolation's error; the
+    # decomposed-only case has no reconstructed fields and falls back to the cuts.
+    cases, _, summary = report
+    src = {c.name: summary[c.name]["flux_source"] for c in cases}
+    assert src == {"a100": "face layers", "a50": "face layers", "p100": "cuts",
+                   "s100": "face layers"}
+    for name, how in src.items():
+        s = summary[name]
+        if how == "cuts":
+            assert "cut" not in s and "face_layers" in s["notes"]
+            continue
+        assert s["face_layer_z_over_R"][1:] == pytest.approx(s["planes_z_over_R"][1:],
+                                                             abs=0.25)
+        for k in range(1, 7):
+            assert s["volume_flux_norm"][k] == pytest.approx(1.0, abs=0.005)
+            # the same polygon section as the cut's (the O-grid inscribes the circle)
+            assert s["plane_area_norm"][k] == pytest.approx(s["cut"]["plane_area_norm"][k],
+                                                            rel=1e-6)
+            assert s["plane_area_norm"][k] < 1.0
+            q, a = s["volume_flux_norm"][k], s["plane_area_norm"][k]
+            assert s["F_zz_norm"][k] >= q**2 / a * (1 - 1e-9)  # Cauchy-Schwarz
+            assert s["swirl_number"][k] == pytest.approx(
+                s["F_theta_z_norm"][k] / s["F_zz_norm"][k], rel=1e-9)
 
 
 def test_coarser_copy_is_compared_with_the_finer_case(report):
@@ -127,8 +154,11 @@ def test_swirl_sampling_error_needs_three_plane_samples_in_the_window(report):
     # Window T = 0.02..0.06 with planes written every 0.03: samples at 0.03 and 0.06 only.
     _, _, summary = report
     s = summary["a100"]
-    assert s["swirl_number_sem"] is None
-    assert s["notes"]["swirl_number_sem"] == "only 2 plane samples in the window (need 3)"
+    assert s["swirl_number_sem"] is None and s["cut"]["swirl_number_sem"] is None
+    # the face layers' samples are the time folders, written at the planes' times
+    assert s["notes"]["swirl_number_sem"] == "only 2 time folders with U in the window (need 3)"
+    p = summary["p100"]  # decomposed only: the cuts' samples
+    assert p["notes"]["swirl_number_sem"] == "only 2 plane samples in the window (need 3)"
 
 
 def test_subgrid_viscosity_plane_means_agree_with_vtk_integration(report):
