@@ -1,10 +1,10 @@
 """Cross-sections on the mesh's own faces: fluxes that keep continuity.
 
 A cutting plane gives each polygon the value of the cell it crosses, so its mean volume
-flux is off the inflow by several per cent (0.93-1.11 on the study's meshes). A layer of
+flux is off the inflow by several per cent (0.86-1.21 over the study's runs). A layer of
 mesh faces normal to z, with the cell values interpolated linearly onto each face (the
-solver's own `linear` scheme), carries the inflow to 0.2 % on coarse: those are the fluxes
-to integrate. Reads OpenFOAM's ascii polyMesh and fields (foamcases writes ascii).
+solver's own `linear` scheme), carries the inflow to 0.8 % on tiny and 0.4 % on coarse:
+those are the fluxes to integrate. Reads OpenFOAM's ascii polyMesh and fields (foamcases writes ascii).
 """
 
 from __future__ import annotations

@@ -10,6 +10,11 @@ _TIME = re.compile(r"^Time = ([-+0-9.eE]+)\s*$")
 _CO = re.compile(r"^Courant Number mean: (\S+) max: (\S+)")
 _EXEC = re.compile(r"^ExecutionTime = (\S+) s\s+ClockTime = (\S+) s")
 _NAN = re.compile(r"\b(nan|-nan|inf)\b", re.IGNORECASE)
+_FRAME = re.compile(r"^\[\d+\] #\d+\s+(Foam::[\w:<>, ]+?)\(")
+_FINAL = re.compile(r"Final residual = (\S+?),")
+# A linear solver whose final residual ends this far above 1 has diverged: the next step's
+# floating point exception (exit code 136) would hide where it started.
+DIVERGED_RESIDUAL = 1e10
 
 
 @dataclass
@@ -29,6 +34,8 @@ class LogState:
     nan_line: int | None = None
     nan_text: str | None = None
     ended: bool = False
+    fpe_frame: str | None = None  # the function a trapped floating point exception hit
+    fpe_line: int | None = None
     lines: int = 0
     _fatal_buf: list[str] = field(default_factory=list)
 
@@ -44,6 +51,14 @@ class LogState:
             self.fatal = s
             self._fatal_buf = [s]
             self.fatal_line = self.lines
+            return
+        if "sigFpe::sigHandler" in s:
+            self.fpe_line = self.lines
+            return
+        if self.fpe_line is not None and self.fpe_frame is None:
+            m = _FRAME.match(s)
+            if m and "error::" not in m.group(1):
+                self.fpe_frame = m.group(1)
             return
         m = _TIME.match(s)
         if m:
@@ -66,6 +81,10 @@ class LogState:
             self.execution_s, self.clock_s = float(m.group(1)), float(m.group(2))
             return
         if ("residual" in s or "continuity" in s or "bounding" in s) and _NAN.search(s):
+            self._nan(s)
+            return
+        m = _FINAL.search(s)
+        if m and _float(m.group(1)) > DIVERGED_RESIDUAL:
             self._nan(s)
             return
         if s == "End":

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .dictionaries import read_case
 from .initial import is_mapped, map_fields
-from .logs import LogState, parse_log
+from .logs import DIVERGED_RESIDUAL, LogState, parse_log
 from .spec import CaseSpec
 
 FOAM_ENV = {
@@ -178,7 +178,8 @@ def run_solver(
                         st.fatal and proc.poll() is not None):
                     failure = (f"pisoFoam stopped: {st.fatal}", st.fatal_line)
                 elif st.nan_line is not None:
-                    failure = (f"the solution went NaN/Inf: {st.nan_text}", st.nan_line)
+                    failure = (f"the solution diverged (NaN/Inf or a solver residual above "
+                               f"{DIVERGED_RESIDUAL:g}): {st.nan_text}", st.nan_line)
                 elif st.co_max is not None and st.co_max > co_limit:
                     failure = (
                         f"Courant number ran away: max Co = {st.co_max:.3g} > {co_limit:g} at "
@@ -207,6 +208,10 @@ def run_solver(
     wall = time.monotonic() - t0
     if failure is None and st.fatal:
         failure = (f"pisoFoam stopped: {st.fatal}", st.fatal_line)
+    if failure is None and proc.returncode != 0 and st.fpe_frame:
+        # 136 = 128 + SIGFPE: OpenFOAM trapped a floating point exception; say where.
+        failure = (f"pisoFoam exited with code {proc.returncode}: floating point exception "
+                   f"in {st.fpe_frame}", st.fpe_line)
     if failure is None and proc.returncode != 0:
         failure = (f"pisoFoam exited with code {proc.returncode}", st.lines)
     if failure is not None:

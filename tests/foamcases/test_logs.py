@@ -43,3 +43,34 @@ Valid LESModel types :
     st = parse_log(text)
     assert st.fatal.startswith("--> FOAM FATAL ERROR") and "fooEqn" in st.fatal
     assert not st.ended
+
+
+def test_diverged_linear_solver_is_found_at_its_first_line():
+    # The first step of the coarse 50 % case at a Courant target of 3 (its log, lines
+    # 98-103): the momentum smoother diverges, and only later does GAMG trap an FPE.
+    text = STEP.format(t=0.1, co=0.5, res=1e-3, ex=1, ck=1) + """Time = 210.014928340153546
+
+Courant Number mean: 0.238066370805 max: 3.07545863416
+smoothSolver:  Solving for Ux, Initial residual = 0.0411870866478, Final residual = 4.51072309025e+239, No Iterations 1000
+smoothSolver:  Solving for Uy, Initial residual = 0.0409625645411, Final residual = 5.61737019801e+239, No Iterations 1000
+"""  # noqa: E501
+    st = parse_log(text)
+    assert "Solving for Ux" in st.nan_text and "4.51072309025e+239" in st.nan_text
+    assert text.splitlines()[st.nan_line - 1].startswith("smoothSolver:  Solving for Ux")
+    # a residual that ends above its start but small is not a divergence
+    ok = parse_log(STEP.format(t=0.1, co=0.5, res=1e-9, ex=1, ck=1))
+    assert ok.nan_line is None
+
+
+def test_floating_point_exception_names_the_function_it_hit():
+    # The coarse 50 % case at a Courant target of 4: the FPE trap's stack (log lines 100-104).
+    text = """Courant Number mean: 0.317421297647 max: 4.10060466421
+[1] #0  Foam::error::printStack(Foam::Ostream&) at ??:?
+[1] #1  Foam::sigFpe::sigHandler(int) at ??:?
+[1] #2  ? in /lib/x86_64-linux-gnu/libc.so.6
+[1] #3  Foam::symGaussSeidelSmoother::smooth(Foam::word const&, Foam::Field<double>&) at ??:?
+[1] #4  Foam::smoothSolver::solve(Foam::Field<double>&) const at ??:?
+"""
+    st = parse_log(text)
+    assert st.fpe_frame == "Foam::symGaussSeidelSmoother::smooth" and st.fpe_line == 3
+    assert parse_log(STEP.format(t=0.1, co=0.5, res=1e-3, ex=1, ck=1)).fpe_frame is None
