@@ -4,7 +4,8 @@ A cutting plane gives each polygon the value of the cell it crosses, so its mean
 flux is off the inflow by several per cent (0.86-1.21 over the study's runs). A layer of
 mesh faces normal to z, with the cell values interpolated linearly onto each face (the
 solver's own `linear` scheme), carries the inflow to 0.8 % on tiny and 0.4 % on coarse:
-those are the fluxes to integrate. Reads OpenFOAM's ascii polyMesh and fields (foamcases writes ascii).
+those are the fluxes to integrate. Reads OpenFOAM's ascii polyMesh and fields (foamcases
+writes ascii).
 """
 
 from __future__ import annotations
@@ -59,8 +60,10 @@ def _numbers(body: bytes, n: int, width: int, dtype=float) -> np.ndarray:
 
 
 def _fan(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Centres and area vectors of polygons, by triangles from the vertex mean (OpenFOAM's
-    face centre differs from it only for warped faces, which a z-layer does not have)."""
+    """Centres and area vectors of polygons, by triangles from the vertex mean. The area
+    vector is exact for a planar face; the centre is the vertex mean, not OpenFOAM's
+    area-weighted centroid (on coarse's trapezoids that moves the integral of r^2 dA over a
+    layer by 0.16 %)."""
     centres = np.empty((len(faces), 3))
     areas = np.empty((len(faces), 3))
     sizes = np.array([f.size for f in faces])

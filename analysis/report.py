@@ -148,7 +148,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
             # the cuts' are kept under "cut" for comparison.
             s["cut"] = {k: s[k] for k in ("swirl_number", "F_zz_norm", "F_theta_z_norm",
                                           "volume_flux_norm", "plane_area_norm",
-                                          "swirl_number_sem")}
+                                          "swirl_number_sem", "F_theta_z_turb_norm")}
             s.update(faces)
             s["flux_source"] = "face layers"
         else:
@@ -303,7 +303,7 @@ def face_layer_fluxes(case: Path, rec: dict, spec: dict, der: dict, t_mean: str,
         ncell = mesh.cell_centres.shape[0]
         layers = [facelayers.face_layer(mesh, z * R) for z in rec["planes_z_over_R"]]
         U = facelayers.read_internal_field(Path(case) / t_mean / "UMean", ncell)
-    except (MissingData, OSError, ValueError) as exc:
+    except (MissingData, OSError, ValueError, KeyError) as exc:
         notes["face_layers"] = f"fluxes from the cuts: {exc}"
         return None
     out: dict = {"face_layer_z_over_R": [lay.z / R for lay in layers]}
@@ -328,11 +328,19 @@ def face_layer_fluxes(case: Path, rec: dict, spec: dict, der: dict, t_mean: str,
         out["swirl_number_sem"] = None
         return out
     inst = np.full((len(times), len(layers)), np.nan)
+    skipped = []
     for i, t in enumerate(times):
-        u = facelayers.read_internal_field(Path(case) / t / "U", ncell)
+        try:
+            u = facelayers.read_internal_field(Path(case) / t / "U", ncell)
+        except (MissingData, OSError, ValueError, KeyError) as exc:
+            # a folder being written, or damaged: its sample is left out, with the reason
+            skipped.append(f"{t}: {exc}")
+            continue
         for k, lay in enumerate(layers):
             p = facelayers.layer_plane(mesh, lay, {"U": u})
             inst[i, k] = measures.swirl_number(p.xyz, p.area, p.fields["U"], R=R)
+    if skipped:
+        notes["swirl_number_sem_skipped"] = "; ".join(skipped)
     sem, r1s, mean_inst = [], [], []
     for k in range(len(layers)):
         v = inst[:, k][np.isfinite(inst[:, k])]
@@ -414,9 +422,11 @@ def write_report(cases: list[Path], out: Path, force: bool = False,
     for r in results:
         s = r.summary
         if s["swirl_number"] is not None:
+            # where the fluxes were integrated: the face layer's z, else the plane's
+            zs = s.get("face_layer_z_over_R") or s["planes_z_over_R"]
             _write_csv(out / f"{r.name}_swirl.csv",
-                       ["z_over_R", "S", "F_zz_norm", "F_theta_z_norm"],
-                       zip(s["planes_z_over_R"], s["swirl_number"], s["F_zz_norm"],
+                       ["plane_z_over_R", "z_over_R", "S", "F_zz_norm", "F_theta_z_norm"],
+                       zip(s["planes_z_over_R"], zs, s["swirl_number"], s["F_zz_norm"],
                            s["F_theta_z_norm"], strict=True))
         for key, (x, vz, vt) in r.profiles.items():
             _write_csv(out / f"{r.name}_profile_{key}.csv",
@@ -442,7 +452,9 @@ def write_report(cases: list[Path], out: Path, force: bool = False,
         def arr(v):
             return np.array([np.nan if x is None else x for x in v], dtype=float)
 
-        figures.plot_swirl(out / "swirl.png", {r.name: r.summary["planes_z_over_R"] for r in sw},
+        figures.plot_swirl(out / "swirl.png",
+                           {r.name: r.summary.get("face_layer_z_over_R")
+                            or r.summary["planes_z_over_R"] for r in sw},
                            {r.name: arr(r.summary["swirl_number"]) for r in sw},
                            {r.name: arr(r.summary["F_zz_norm"]) for r in sw},
                            {r.name: arr(r.summary["F_theta_z_norm"]) for r in sw},

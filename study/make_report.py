@@ -139,6 +139,11 @@ def _sem(summary: dict) -> list:
     return (summary.get("swirl_number_sem") or {}).get("sem") or [None] * n
 
 
+def _flux_z(summary: dict) -> list:
+    """Where S and the fluxes were integrated: the face layers' z, else the planes'."""
+    return summary.get("face_layer_z_over_R") or summary["planes_z_over_R"]
+
+
 def _arr(v) -> np.ndarray:
     return np.array([np.nan if x is None else x for x in v], dtype=float)
 
@@ -172,7 +177,7 @@ def make_figures(runs: dict[str, StudyRun], figs: Path = FIGS,
           and r.summary["swirl_number"] is not None]
     if sw and draw:
         figures.plot_swirl(figs / "swirl_fluxes.png",
-                           {r.name: r.summary["planes_z_over_R"] for r in sw},
+                           {r.name: _flux_z(r.summary) for r in sw},
                            {r.name: _arr(r.summary["swirl_number"]) for r in sw},
                            {r.name: _arr(r.summary["F_zz_norm"]) for r in sw},
                            {r.name: _arr(r.summary["F_theta_z_norm"]) for r in sw},
@@ -554,7 +559,7 @@ def cross_figures(studies: list[MeshStudy], figs: Path = FIGS,
     if draw:
         figs.mkdir(parents=True, exist_ok=True)
         figures.plot_swirl(figs / "meshes_swirl_fluxes.png",
-                           {k: r.summary["planes_z_over_R"] for k, r in sw.items()},
+                           {k: _flux_z(r.summary) for k, r in sw.items()},
                            {k: _arr(r.summary["swirl_number"]) for k, r in sw.items()},
                            {k: _arr(r.summary["F_zz_norm"]) for k, r in sw.items()},
                            {k: _arr(r.summary["F_theta_z_norm"]) for k, r in sw.items()},

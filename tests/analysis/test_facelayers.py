@@ -76,6 +76,25 @@ def test_linear_field_is_interpolated_exactly_and_gives_the_analytic_swirl(mesh_
         assert S < Omega / (2 * uz)
 
 
+def test_graded_layer_weights_the_nearer_cell_more(mesh_case):
+    # Where the z spacing changes, owner and neighbour sit at different distances from the
+    # face: a field linear in z must still come out exact, which a swapped or constant
+    # weight would not give.
+    case, mesh = mesh_case
+    cc = _cell_centres(case)
+    layers = np.unique(np.round(mesh.face_centres[:, 2], 6))
+    graded = []
+    for z in layers:
+        lay = facelayers.face_layer(mesh, float(z))
+        if lay.faces.size and np.abs(lay.weight - 0.5).min() > 0.02:
+            graded.append(lay)
+    assert graded, "the tiny mesh has graded z-layers (port edge, head)"
+    U = np.column_stack([np.zeros(len(cc)), np.zeros(len(cc)), 3.0 * cc[:, 2] + 1.0])
+    for lay in graded[:5]:
+        p = facelayers.layer_plane(mesh, lay, {"U": U})
+        assert p.fields["U"][:, 2] == pytest.approx(3.0 * lay.z + 1.0, abs=1e-5)
+
+
 def test_fields_are_read_uniform_and_nonuniform(mesh_case, tmp_path):
     case, mesh = mesh_case
     n = mesh.cell_centres.shape[0]
