@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from hrsph_ref import solver
+from hrsph_ref import output, solver
 from hrsph_ref.cases import get_case
 from hrsph_ref.cases.isotropic import verdict as iso_verdict
 from hrsph_ref.params import SolverParams
@@ -51,14 +51,23 @@ def _run(label: str, case_name: str, cp: dict, kind: str, np_: dict | None = Non
         if s["parameters"] == json.loads(json.dumps(want)) and s["status"] != "interrupted":
             print(f"[{label}] reused ({s['status']})", flush=True)
             return s
-    if out.exists():
+    # A run killed part-way (the end of a session) left a checkpoint but no summary: if it
+    # is this run's, continue it rather than start over.
+    resume = False
+    ckpt = out / output.CHECKPOINT
+    if ckpt.exists() and (not old.exists() or json.loads(old.read_text())["status"]
+                          == "interrupted"):
+        _, meta = output.load_checkpoint(ckpt)
+        resume = meta.get("parameters") == json.loads(json.dumps(want))
+    if out.exists() and not resume:
         shutil.rmtree(out)
-    print(f"[{label}] {kind} {case_name} {cp} {np_ or {}} ...", flush=True)
+    print(f"[{label}] {kind} {case_name} {cp} {np_ or {}}"
+          + (f" resumed at t = {meta['t']:.4g}" if resume else "") + " ...", flush=True)
     t0 = time.perf_counter()
     if kind == "sph":
-        s = solver.run(case, cpo, nump, out, progress=False)
+        s = solver.run(case, cpo, nump, out, progress=False, resume=resume)
     else:
-        s = run_reference(case, cpo, nump, out, progress=False)
+        s = run_reference(case, cpo, nump, out, progress=False, resume=resume)
     print(f"[{label}] {s['status']} in {time.perf_counter() - t0:.0f} s "
           f"{s.get('verdict', '')}", flush=True)
     return s

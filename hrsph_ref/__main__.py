@@ -77,6 +77,9 @@ def _parser() -> argparse.ArgumentParser:
         _add_fields(c, case.params, "case parameters")
         _add_fields(c, ReferenceParams, "numerics of the reference")
         c.add_argument("--out", type=Path, required=True, help="run directory (created)")
+        c.add_argument("--resume", action="store_true",
+                       help="continue an interrupted run from RUN_DIR/checkpoint.npz (written "
+                       "every 5 min; the same options)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
     sub.add_parser("list", help="cases, their parameters and defaults")
     return p
@@ -149,11 +152,12 @@ def _reference(args: argparse.Namespace) -> int:
     from .reference.run import ReferenceParams, run_reference
 
     case = CASES[args.case]
-    given = {k: v for k, v in vars(args).items() if k not in ("command", "case", "out", "quiet")}
+    given = {k: v for k, v in vars(args).items()
+             if k not in ("command", "case", "out", "quiet", "resume")}
     case_names = {f.name for f in dataclasses.fields(case.params)}
     cp = case.params(**{k: v for k, v in given.items() if k in case_names})
     rp = ReferenceParams(**{k: v for k, v in given.items() if k not in case_names})
-    s = run_reference(case, cp, rp, args.out, progress=not args.quiet)
+    s = run_reference(case, cp, rp, args.out, progress=not args.quiet, resume=args.resume)
     print(f"{s['case']} (spectral reference): {s['status']} at t = {s['t']:.6g} after "
           f"{s['steps']} steps, {s['wall_seconds']:.1f} s wall")
     _print_measures(s)

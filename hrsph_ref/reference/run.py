@@ -10,6 +10,7 @@ differences, a second-order approximation of it).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -47,9 +48,35 @@ class ReferenceParams:
                              "integer >= 1")
 
 
+def _params(cp: Any, rp: ReferenceParams) -> dict[str, Any]:
+    return {"case": dataclasses.asdict(cp), "reference": dataclasses.asdict(rp)}
+
+
+def _load_resume(path: Path, case: Case, cp: Any, rp: ReferenceParams) -> tuple[dict, dict]:
+    """The checkpoint of an interrupted reference run, if it is this run's."""
+    if not path.exists():
+        raise ValueError(f"resume: there is no checkpoint {path}")
+    arrays, meta = output.load_checkpoint(path)
+    if meta.get("case") != case.name or "uh" not in arrays:
+        raise ValueError(f"resume: {path} is not a spectral checkpoint of case {case.name!r}")
+    now = json.loads(json.dumps(_params(cp, rp)))
+    for group, values in meta["parameters"].items():
+        for k, v in values.items():
+            if now[group].get(k) != v:
+                raise ValueError(f"resume: parameter {k} = {now[group].get(k)!r} differs from "
+                                 f"the checkpoint's {v!r}; a resumed reference changes nothing")
+    return arrays, meta
+
+
 def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
-                  progress: bool = True) -> dict[str, Any]:
-    """Integrate the case's initial field to its end time; returns summary.json's content."""
+                  progress: bool = True, resume: bool = False,
+                  checkpoint_every: float = 300.0) -> dict[str, Any]:
+    """Integrate the case's initial field to its end time; returns summary.json's content.
+
+    Every checkpoint_every wall seconds the spectral state (uh, t, step, the recorded
+    columns) goes to checkpoint.npz, so a run killed part-way loses at most that much; with
+    resume it continues from there, with the same parameters."""
+    check_positive("checkpoint_every", checkpoint_every)
     if getattr(case, "penalty", None) is not None:
         raise ValueError(f"case = {case.name!r} has penalised solids; the spectral reference "
                          "is for fully periodic flows without solids")
@@ -88,14 +115,35 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
             history.setdefault(key, [math.nan] * n0).append(v)
         return row
 
-    record(0.0, 0, math.nan, u)
     t, step, status, reason = 0.0, 0, "completed", ""
-    e_min = history["kinetic_energy"][0]
+    dts: list[float] = []
+    wall_before = 0.0
+    if resume:
+        arrays, meta = _load_resume(out / output.CHECKPOINT, case, cp, rp)
+        uh = arrays["uh"]
+        u = sp.inverse(uh, grid)
+        history = {k.split("/", 1)[1]: list(v.tolist()) for k, v in arrays.items()
+                   if k.startswith("history/")}
+        dts = list(arrays["dts"].tolist())
+        t, step, wall_before = meta["t"], meta["step"], meta["wall_seconds"]
+        e_min = meta["e_min"]
+    else:
+        record(0.0, 0, math.nan, u)
+        e_min = history["kinetic_energy"][0]
+
+    def checkpoint(wall: float) -> None:
+        cols = {f"history/{key}": np.asarray(v) for key, v in history.items()}
+        output.save_checkpoint(out / output.CHECKPOINT,
+                               {"u": u, "uh": uh, "dts": np.asarray(dts, dtype=float), **cols},
+                               {"case": case.name, "solver": "pseudo-spectral", "t": t,
+                                "step": step, "wall_seconds": wall, "e_min": e_min,
+                                "parameters": _params(cp, rp)})
+
     start = time.perf_counter()
-    bar = tqdm(total=t_end, disable=not progress, unit="t", mininterval=0.5,
+    last_ckpt = start
+    bar = tqdm(total=t_end, initial=t, disable=not progress, unit="t", mininterval=0.5,
                bar_format="{desc}{percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} "
                "[{elapsed}<{remaining}{postfix}]", desc=case.name + " (spectral) ")
-    dts = []
     try:
         while t < t_end * (1.0 - 1e-12):
             dt = rp.dt if rp.dt is not None else sp.stable_dt(u, grid, rp.cfl)
@@ -115,24 +163,24 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
                         f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
                         f"minimum so far (allowed {1 + lim:g})")
                 e_min = min(e_min, row["kinetic_energy"])
+            if time.perf_counter() - last_ckpt > checkpoint_every:
+                checkpoint(wall_before + time.perf_counter() - start)
+                last_ckpt = time.perf_counter()
     except FloatingPointError as err:
         status, reason = "unstable", str(err)
     except KeyboardInterrupt:
         status, reason = "interrupted", "interrupted by the user"
     finally:
         bar.close()
-    wall = time.perf_counter() - start
+    wall = wall_before + time.perf_counter() - start
     cols = {key: np.asarray(v) for key, v in history.items()}
-    arrays = {"u": u, **{f"history/{key}": v for key, v in cols.items()}}
-    output.save_checkpoint(out / output.CHECKPOINT, arrays,
-                           {"case": case.name, "solver": "pseudo-spectral", "t": t,
-                            "step": step})
+    checkpoint(wall)
     summary: dict[str, Any] = {
         "case": case.name,
         "solver": "pseudo-spectral (Fourier-Galerkin, 2/3 dealiasing, integrating-factor RK4)",
         "status": status,
         "reason": reason,
-        "parameters": {"case": dataclasses.asdict(cp), "reference": dataclasses.asdict(rp)},
+        "parameters": _params(cp, rp),
         "dim": phys.dim,
         "mesh": list(phys.shape),
         "kept_modes_per_axis": int(2 * math.ceil(phys.n / 3.0) - 1),

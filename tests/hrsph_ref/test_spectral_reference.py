@@ -124,3 +124,43 @@ def test_reference_command_line(tmp_path):
     assert bad.returncode == 2
     assert "cfl = 2.0 is out of range" in bad.stderr
     assert not (tmp_path / "bad").exists()
+
+
+def test_interrupted_reference_resumes_to_the_straight_runs_state(tmp_path, monkeypatch):
+    # The double shear layer (nonlinear) at 32^2: a run stopped after 7 steps and resumed
+    # from its checkpoint ends where an uninterrupted run ends, step for step.
+    case = get_case("double-shear-layer")
+    cp, rp = case.params(n=32, re=1000.0, t_end=0.3), ReferenceParams()
+    straight = run_reference(case, cp, rp, tmp_path / "a", progress=False)
+    real_step, calls = sp.ifrk4_step, {"n": 0}
+
+    def stop_at_8(*args, **kw):
+        calls["n"] += 1
+        if calls["n"] == 8:
+            raise KeyboardInterrupt
+        return real_step(*args, **kw)
+
+    monkeypatch.setattr(sp, "ifrk4_step", stop_at_8)
+    part = run_reference(case, cp, rp, tmp_path / "b", progress=False, checkpoint_every=1e-9)
+    assert part["status"] == "interrupted" and part["steps"] == 7
+    resumed_steps = {"n": 0}
+
+    def counted(*args, **kw):
+        resumed_steps["n"] += 1
+        return real_step(*args, **kw)
+
+    monkeypatch.setattr(sp, "ifrk4_step", counted)
+    with pytest.raises(ValueError, match="parameter cfl"):
+        run_reference(case, cp, ReferenceParams(cfl=0.4), tmp_path / "b", progress=False,
+                      resume=True)
+    done = run_reference(case, cp, rp, tmp_path / "b", progress=False, resume=True)
+    assert done["status"] == "completed" and done["steps"] == straight["steps"] > 7
+    assert resumed_steps["n"] == straight["steps"] - 7  # continued, not restarted
+    assert done["t"] == straight["t"]
+    a = np.genfromtxt(tmp_path / "a/timeseries.csv", delimiter=",", names=True)
+    b = np.genfromtxt(tmp_path / "b/timeseries.csv", delimiter=",", names=True)
+    assert a.shape == b.shape
+    for col in ("t", "kinetic_energy", "enstrophy"):
+        assert b[col] == pytest.approx(a[col], rel=1e-12, abs=1e-300)
+    with pytest.raises(ValueError, match="no checkpoint"):
+        run_reference(case, cp, rp, tmp_path / "c", progress=False, resume=True)
