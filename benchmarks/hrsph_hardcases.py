@@ -249,25 +249,35 @@ def tg3d(only: set[str] | None) -> None:
                "E_k_end": s["E_k_end"], "eps_peak": s["dissipation_peak"],
                "eps_peak_t": s["dissipation_peak_t"], "Z_peak": float(e["enstrophy"][i]),
                "Z_peak_t": float(e["t"][i]), "mu_eff_ratio_peak": s["effective_viscosity_ratio"]}
-        if refs and refs[max(refs)] != label:
-            r = _series(refs[max(refs)])
-            ei = np.interp(r["t"], e["t"], e["E_k"])
-            di = np.interp(r["t"], e["t"], e["dissipation"])
-            ok = r["t"] <= e["t"][-1]
-            row["E_err_max"] = float(np.max(np.abs(ei - r["E_k"])[ok]) / r["E_k"][0])
-            row["E_err_end"] = float((ei[ok][-1] - r["E_k"][ok][-1]) / r["E_k"][ok][-1])
-            row["eps_err_max"] = float(np.max(np.abs(di - r["dissipation"])[ok])
-                                       / np.max(r["dissipation"]))
-            row["reference"] = refs[max(refs)]
-        row["verdict"] = ("stable" if s["status"] == "completed" else f"failed: {s['reason']}") \
-            + (f"; E_k off by up to {100 * row['E_err_max']:.3g} % of E(0), dissipation by up to "
-               f"{100 * row['eps_err_max']:.3g} % of its peak, against {row['reference']}"
-               if "E_err_max" in row else "")
+        row["verdict"] = "stable" if s["status"] == "completed" else f"failed: {s['reason']}"
         rows.append(row)
+        if refs:
+            _tg3d_errors(rows, refs[max(refs)])
         shutil.copy(RUNS / label / "energy.png", RESULTS / f"hrsph_hard_{label}.png")
         _store("tg3d", rows)
         _report()
         _tg3d_figure([r["label"] for r in rows])
+
+
+def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
+    """Errors of every row (a coarser reference included: that is the reference's own
+    convergence) against the finest completed spectral run, over their common time span."""
+    r = _series(ref_label)
+    for row in rows:
+        if row["label"] == ref_label:
+            continue
+        e = _series(row["label"])
+        ei = np.interp(r["t"], e["t"], e["E_k"])
+        di = np.interp(r["t"], e["t"], e["dissipation"])
+        ok = r["t"] <= e["t"][-1]
+        row["E_err_max"] = float(np.max(np.abs(ei - r["E_k"])[ok]) / r["E_k"][0])
+        row["E_err_end"] = float((ei[ok][-1] - r["E_k"][ok][-1]) / r["E_k"][ok][-1])
+        row["eps_err_max"] = float(np.max(np.abs(di - r["dissipation"])[ok])
+                                   / np.max(r["dissipation"]))
+        row["reference"] = ref_label
+        row["verdict"] = row["verdict"].split("; E_k off")[0] + (
+            f"; E_k off by up to {100 * row['E_err_max']:.3g} % of E(0), dissipation by up "
+            f"to {100 * row['eps_err_max']:.3g} % of its peak, against {ref_label}")
 
 
 def _tg3d_figure(labels: list[str]) -> None:
