@@ -25,7 +25,7 @@ from hrsph_ref.solver import run
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SECTIONS = ("poiseuille", "cylinder", "cylinder50", "cylinder_alpha", "cavity", "cavity1000",
-            "acoustic")
+            "acoustic", "acoustic600", "cylinder200", "cavity200", "cavity1000_200")
 
 
 def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
@@ -41,6 +41,7 @@ def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
             "cavity": [("cav_re100_32", "cavity", {"n": 32, "re": 100.0, "t_end": 5.0})],
             "cavity1000": [],
             "acoustic": [("ac_100", "acoustic-scattering", {"n": 100, "t_end": 3.0})],
+            "acoustic600": [], "cylinder200": [], "cavity200": [], "cavity1000_200": [],
         }
     return {
         # From the exact parabola (the fluid's steady state) so that t = 1 (1.5 of the
@@ -60,6 +61,14 @@ def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
                    ("cav_re100_100", "cavity", {"n": 100, "re": 100.0, "t_end": 20.0})],
         "cavity1000": [("cav_re1000_100", "cavity", {"n": 100, "re": 1000.0, "t_end": 50.0})],
         "acoustic": [("ac_300", "acoustic-scattering", {"n": 300, "t_end": 10.0})],
+        # The finer grids, each its own section so that a run of them leaves the rest alone:
+        # acoustic 600^2 (8 x 300^2's cost, about 11 min), cylinder 200^2 (81 000 steps,
+        # about 35 min), cavity 200^2 (8 x 100^2's cost: about 45 min at Re 100, 1 h at 1000).
+        "acoustic600": [("ac_600", "acoustic-scattering", {"n": 600, "t_end": 10.0})],
+        "cylinder200": [("cyl_re1_200", "cylinder", {"n": 200})],
+        "cavity200": [("cav_re100_200", "cavity", {"n": 200, "re": 100.0, "t_end": 20.0})],
+        "cavity1000_200": [("cav_re1000_200", "cavity",
+                            {"n": 200, "re": 1000.0, "t_end": 50.0})],
     }
 
 
@@ -148,7 +157,7 @@ def report(out_dir: Path) -> None:
         plt.close(fig)
         lines.append("")
     cyl = {k: v for k, v in res.items()
-           if v.get("section") in ("cylinder", "cylinder50", "cylinder_alpha")}
+           if v.get("section") in ("cylinder", "cylinder50", "cylinder_alpha", "cylinder200")}
     if cyl:
         lines += ["## Cylinder, Re = 1 (periodic square, radius L/5)", "",
                   "K = drag / (1 - c) / (mu U_mean), the array's drag as Sangani & Acrivos "
@@ -168,25 +177,27 @@ def report(out_dir: Path) -> None:
                          f"{_fmt(v.get('effective_radius_shift_cells'), '{:.2f}')} | "
                          f"{v['steps']} | {v['wall_seconds']:.1f} |")
         lines.append("")
-    cav = {k: v for k, v in res.items() if v.get("section") in ("cavity", "cavity1000")}
+    cav = {k: v for k, v in res.items() if v.get("section") in ("cavity", "cavity1000", "cavity200",
+                                                      "cavity1000_200")}
     if cav:
         lines += ["## Lid-driven cavity against Ghia, Ghia & Shin (1982)", "",
                   "| Re | n | t | u RMS | u max | v RMS | v max | KE change over last unit "
                   "| steady (tol 1e-3) | steps | wall s |",
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
-        for v in cav.values():
+        for v in sorted(cav.values(), key=lambda v: (v["parameters"]["case"]["re"],
+                                                     v["parameters"]["case"]["n"])):
             c = v["parameters"]["case"]
             lines.append(f"| {c['re']:g} | {c['n']} | {_fmt(v['t'])} | {_fmt(v['u_rms_diff'])} "
                          f"| {_fmt(v['u_max_diff'])} | {_fmt(v['v_rms_diff'])} | "
                          f"{_fmt(v['v_max_diff'])} | {_fmt(v['ke_change_last_unit'])} | "
                          f"{v['steady']} | {v['steps']} | {v['wall_seconds']:.1f} |")
         lines.append("")
-    ac = {k: v for k, v in res.items() if v.get("section") == "acoustic"}
+    ac = {k: v for k, v in res.items() if v.get("section") in ("acoustic", "acoustic600")}
     if ac:
         lines += ["## Acoustic scattering (errors: max |p' - exact| / exact peak)", "",
                   "| n | h | 90 direct | 90 reflected | 135 direct | 135 reflected | 180 (all) |"
                   " steps | wall s |", "|---|---|---|---|---|---|---|---|---|"]
-        for v in ac.values():
+        for v in sorted(ac.values(), key=lambda v: v["parameters"]["case"]["n"]):
             lines.append(f"| {v['parameters']['case']['n']} | {_fmt(v['h'])} | "
                          + " | ".join(_fmt(v.get(k)) for k in (
                              "err_90_direct", "err_90_reflected", "err_135_direct",
