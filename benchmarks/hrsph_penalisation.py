@@ -80,7 +80,6 @@ def run_sections(sections: list[str], quick: bool) -> Path:
     out_dir = RESULTS / ("hrsph_penal_quick" if quick else "")
     out_dir.mkdir(parents=True, exist_ok=True)
     res_path = out_dir / "hrsph_penal_results.json"
-    results = _load(res_path)
     plan = _plan(quick)
     for sec in sections:
         for name, case_name, kw in plan[sec]:
@@ -94,6 +93,8 @@ def run_sections(sections: list[str], quick: bool) -> Path:
             (rd / "checkpoint.npz").unlink(missing_ok=True)  # keep results, not the state
             _thin(rd / "timeseries.csv")
             s["section"] = sec
+            # re-read before writing: another section may be running in a second process
+            results = _load(res_path)
             results[name] = {k: v for k, v in s.items() if k not in ("files",)}
             res_path.write_text(json.dumps(results, indent=1) + "\n")
             print(f"{name}: {s['status']}, {s['steps']} steps, {s['wall_seconds']:.1f} s",
