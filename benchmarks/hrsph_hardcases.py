@@ -131,7 +131,8 @@ def _report() -> None:
         "isotropic": ("Isotropic turbulence, 64^3 unless stated, from a random solenoidal "
                       "field E(k) ~ k^4 exp(-2 (k/4)^2), max |u| = 1 (u' = 0.217), seed 1 "
                       "(not the JHU snapshot). Unforced: the energy decays.",
-                      ["label", "model", "n", "re", "t_end", "status", "t", "steps", "wall_s",
+                      ["label", "model", "filter", "n", "re", "t_end", "status", "t", "steps",
+                       "wall_s",
                        "E_k_end", "tail_slope_end", "lagrangian_cfl_max", "verdict"]),
     }
     for study, (text, cols) in spec.items():
@@ -311,6 +312,15 @@ ISO_RUNS = [
     ("iso_smag_re6000", {"n": 64, "re": 6000.0}, {"model": "smagorinsky"}),
     ("iso_dns_re600", {"n": 64, "re": 600.0}, {"model": "dns"}),
     ("iso_smag_re10000", {"n": 64, "re": 1e4}, {"model": "smagorinsky"}),
+    # with the default filter both models were stable up to these: higher, and SPEC B.3's
+    # unfiltered remeshing (where a failure Re can come from the scheme, not the filter)
+    ("iso_dns_re10000", {"n": 64, "re": 1e4}, {"model": "dns"}),
+    ("iso_dns_re2000_filter0", {"n": 64, "re": 2000.0}, {"model": "dns", "filter": 0.0}),
+    ("iso_smag_re2000_filter0", {"n": 64, "re": 2000.0},
+     {"model": "smagorinsky", "filter": 0.0}),
+    ("iso_dns_re600_filter0", {"n": 64, "re": 600.0}, {"model": "dns", "filter": 0.0}),
+    ("iso_smag_re6000_filter0", {"n": 64, "re": 6000.0},
+     {"model": "smagorinsky", "filter": 0.0}),
 ]
 
 
@@ -320,7 +330,8 @@ def isotropic(only: set[str] | None) -> None:
         if only and label not in only:
             continue
         s = _run(label, "isotropic", cp, "sph", np_)
-        rows.append({"label": label, "model": np_["model"], "n": cp["n"], "re": cp["re"],
+        rows.append({"label": label, "model": np_["model"], "filter": np_.get("filter", 1.0),
+                     "n": cp["n"], "re": cp["re"],
                      "t_end": s["t_end"], "status": s["status"], "t": s["t"],
                      "steps": s["steps"], "wall_s": s["wall_seconds"], "E_k_end": s["E_k_end"],
                      "tail_slope_end": s["tail_slope_end"],
