@@ -133,7 +133,8 @@ def _report() -> None:
                       "(not the JHU snapshot). Unforced: the energy decays.",
                       ["label", "model", "filter", "n", "re", "t_end", "status", "t", "steps",
                        "wall_s",
-                       "E_k_end", "tail_slope_end", "lagrangian_cfl_max", "verdict"]),
+                       "E_k_end", "tail_slope_end", "lagrangian_cfl_max", "grid_ratio_max",
+                       "grid_pile_up_t", "verdict"]),
     }
     for study, (text, cols) in spec.items():
         path = RESULTS / f"hrsph_hard_{study}.json"
@@ -336,6 +337,8 @@ def isotropic(only: set[str] | None) -> None:
                      "steps": s["steps"], "wall_s": s["wall_seconds"], "E_k_end": s["E_k_end"],
                      "tail_slope_end": s["tail_slope_end"],
                      "lagrangian_cfl_max": s["lagrangian_cfl_max"],
+                     "grid_ratio_max": s.get("grid_ratio_max"),
+                     "grid_pile_up_t": s.get("grid_pile_up_t"),
                      "verdict": iso_verdict(s)})
         for f in ("spectra.png", "energy.png"):
             shutil.copy(RUNS / label / f, RESULTS / f"hrsph_hard_{label}_{f}")

@@ -14,7 +14,12 @@ or when energy piles up at the highest wavenumbers: the spectrum's log-slope ove
 half of the resolved shells, k in [n/6, n/3] (n/3: the 2/3-rule cut-off of the reference,
 and about where M'4 remeshing and central differences stop resolving), is positive while
 those shells hold more than TAIL_MIN_FRACTION of the energy (a round-off floor at t = 0 is
-flat, but holds nothing).
+flat, but holds nothing). hrSPH's mesh also carries the cube's corner modes, shells up to
+n sqrt(3) / 2, which that band does not see: energy also "piles up at the grid scale" when
+some shell beyond GRID_BAND n/3 holds more than the shell at n/3 (a spectrum falling through
+the cut-off cannot rise again), again above TAIL_MIN_FRACTION. The unfiltered remeshing's
+failure at 64^3 showed as that: E(k) peaking at k = 49 with 4 % of the energy, 7 to 11
+times E(n/3), while the stable runs' shells beyond n/3 stayed below half of E(n/3).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from .base import Case, Snapshot
 Array = np.ndarray
 TAIL_BAND = (0.5, 1.0)  # fraction of n/3, the 2/3-rule cutoff
 TAIL_MIN_FRACTION = 1e-6
+GRID_BAND = 1.25  # shells beyond 1.25 n/3: past the falling tail's neighbouring shells
 
 
 @dataclass
@@ -80,20 +86,38 @@ def initial(p: Params, phys: Physics) -> tuple[Array, Array, Array]:
                                                           phys.rho0 * phys.h**3)
 
 
-def tail(p: Params, u_mesh: Array) -> tuple[float, float]:
-    """(log-slope, energy fraction) of the spectrum over the tail band."""
+def tail(p: Params, u_mesh: Array) -> tuple[float, float, float, float]:
+    """(log-slope, energy fraction) of the spectrum over the tail band, and (ratio, energy
+    fraction) of grid_pile_up beyond it."""
     k, e = spectra.energy_spectrum(u_mesh, 2.0 * math.pi)
     kmax = p.n / 3
     band = (k >= TAIL_BAND[0] * kmax) & (k <= TAIL_BAND[1] * kmax)
-    return spectra.tail_slope(k, e, kmax, TAIL_BAND), float(e[band].sum() / e.sum())
+    return (spectra.tail_slope(k, e, kmax, TAIL_BAND), float(e[band].sum() / e.sum()),
+            *grid_pile_up(k, e, kmax))
+
+
+def grid_pile_up(k: Array, e: Array, kmax: float) -> tuple[float, float]:
+    """(largest E(k) over the shells k > GRID_BAND kmax divided by E at the shell nearest
+    kmax, the energy fraction of those shells); a ratio above 1 with a fraction above
+    TAIL_MIN_FRACTION is a pile-up at the grid scale."""
+    beyond = k > GRID_BAND * kmax
+    total = float(e.sum())
+    if not beyond.any() or total <= 0.0:
+        return 0.0, 0.0
+    at = float(e[int(np.argmin(np.abs(k - kmax)))])
+    top = float(e[beyond].max())
+    ratio = top / at if at > 0 else (math.inf if top > 0 else 0.0)
+    return ratio, float(e[beyond].sum()) / total
 
 
 def record(p: Params, phys: Physics, s: Snapshot) -> dict[str, float]:
-    slope, frac = tail(p, s.u_mesh)
+    slope, frac, grid_ratio, grid_frac = tail(p, s.u_mesh)
     return {
         "E_k": kinetic_energy(s.m, s.u) / (phys.rho0 * phys.volume),
         "tail_slope": slope,
         "tail_fraction": frac,
+        "grid_ratio": grid_ratio,
+        "grid_fraction": grid_frac,
         "grad_norm": velocity_gradient_norm(op.velocity_gradient(s.u_mesh, phys.h)),
     }
 
@@ -110,8 +134,15 @@ def measures(p: Params, phys: Physics, cols: dict[str, Array]) -> dict[str, Any]
     piled = (cols["tail_slope"] > spectra.PILE_UP_SLOPE) & (
         cols["tail_fraction"] > TAIL_MIN_FRACTION)
     i = np.nonzero(piled)[0]
+    # series recorded before the grid-scale test existed have no such columns
+    g_ratio = cols.get("grid_ratio", np.zeros_like(cols["t"]))
+    g_frac = cols.get("grid_fraction", np.zeros_like(cols["t"]))
+    j = np.nonzero((g_ratio > 1.0) & (g_frac > TAIL_MIN_FRACTION))[0]
     cfl = _lagrangian_cfl(cols)
     return {
+        "grid_pile_up": bool(j.size),
+        "grid_pile_up_t": float(cols["t"][j[0]]) if j.size else None,
+        "grid_ratio_max": float(np.nanmax(g_ratio)) if g_ratio.size else None,
         "E_k_start": float(cols["E_k"][0]),
         "E_k_end": float(cols["E_k"][-1]),
         "tail_slope_end": float(cols["tail_slope"][-1]),
@@ -128,17 +159,24 @@ def measures(p: Params, phys: Physics, cols: dict[str, Array]) -> dict[str, Any]
 
 def verdict(summary: dict[str, Any]) -> str:
     """The run's verdict: failed (blow-up or pile-up, and why) or stable."""
+    grid = (f"energy piles up at the grid scale (shells beyond {GRID_BAND:g} n/3) from t = "
+            f"{summary['grid_pile_up_t']:.3g}" if summary.get("grid_pile_up") else "")
     if summary["status"] == "unstable":
-        return f"failed: blow-up at t = {summary['t']:.3g} ({summary['reason']})"
+        return (f"failed: blow-up at t = {summary['t']:.3g} ({summary['reason']})"
+                + (f"; {grid}" if grid else ""))
     if summary["pile_up"]:
         return summary["verdict"]
+    if grid:
+        return f"failed: {grid}"
     return f"stable to t = {summary['t']:.3g}; " + summary["verdict"]
 
 
 def write(p: Params, phys: Physics, cols: dict[str, Array], s: Snapshot, out: Path) -> list[str]:
     output.write_csv(out / "energy.csv", {
         "t": cols["t"], "E_k": cols["E_k"], "tail_slope": cols["tail_slope"],
-        "tail_fraction": cols["tail_fraction"], "lagrangian_cfl": _lagrangian_cfl(cols)})
+        "tail_fraction": cols["tail_fraction"],
+        **{c: cols[c] for c in ("grid_ratio", "grid_fraction") if c in cols},
+        "lagrangian_cfl": _lagrangian_cfl(cols)})
     k, e0 = spectra.energy_spectrum(initial_velocity(p), phys.length)
     _, e1 = spectra.energy_spectrum(s.u_mesh, phys.length)
     output.write_csv(out / "spectra.csv", {"k": k, "E_initial": e0, "E_end": e1})

@@ -9,7 +9,7 @@ import pytest
 
 from hrsph_ref import solver, spectra
 from hrsph_ref.cases import get_case
-from hrsph_ref.cases.isotropic import initial_velocity, verdict
+from hrsph_ref.cases.isotropic import grid_pile_up, initial_velocity, verdict
 from hrsph_ref.params import SolverParams
 from hrsph_ref.reference.run import ReferenceParams, run_reference
 
@@ -98,7 +98,22 @@ def test_underresolved_hrsph_run_is_stopped_as_a_blow_up(tmp_path):
     assert verdict(s).startswith("failed: blow-up at t = ")
     ok = solver.run(CASE, CASE.params(n=16, re=100.0, k0=2.0, t_end=3.0), sp, tmp_path / "ok",
                     progress=False)
-    assert ok["status"] == "completed" and not ok["pile_up"]
+    assert ok["status"] == "completed" and not ok["pile_up"] and not ok["grid_pile_up"]
+    assert ok["grid_ratio_max"] < 1.0
     assert ok["E_k_end"] < ok["E_k_start"]
     assert 0 < ok["lagrangian_cfl_max"] <= 0.5  # the solver's Lagrangian limit
     assert {"spectra.csv", "spectra.png", "energy.csv"} <= set(ok["files"])
+
+
+def test_grid_scale_pile_up_criterion():
+    # Shells as at 64^3 (k up to 55 = 32 sqrt 3); kmax = n/3 = 21.3.
+    k = np.arange(0, 56, dtype=float)
+    falling = np.concatenate([[0.0], k[1:] ** (-10.0)])  # a stable run's steep tail
+    assert grid_pile_up(k, falling, 64 / 3)[0] < 1.0
+    # the unfiltered run's end: the same tail plus a bump at k = 49 holding about 4 %
+    bump = falling + 0.05 * falling.sum() * np.exp(-0.5 * ((k - 49) / 3) ** 2) / 7.5
+    ratio, frac = grid_pile_up(k, bump, 64 / 3)
+    assert ratio > 1.0 and 0.01 < frac < 0.1
+    # a reference's dealiased field: nothing beyond the cut-off at all
+    cut = np.where(k <= 21, falling, 0.0)
+    assert grid_pile_up(k, cut, 64 / 3) == (0.0, 0.0)
