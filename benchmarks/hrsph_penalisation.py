@@ -12,6 +12,7 @@ benchmarks/results/hrsph_penal_report.md, with figures hrsph_penal_*.png.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 import time
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hrsph_ref import output
 from hrsph_ref.cases import CASES
 from hrsph_ref.params import SolverParams
 from hrsph_ref.solver import run
@@ -85,10 +87,18 @@ def run_sections(sections: list[str], quick: bool) -> Path:
         for name, case_name, kw in plan[sec]:
             case = CASES[case_name]
             rd = out_dir / "hrsph_penal_runs" / name
-            if rd.exists():
+            cp, sp = case.params(**kw), SolverParams()
+            # a run killed part-way (the end of a session) continues from its checkpoint
+            want = json.loads(json.dumps({"case": dataclasses.asdict(cp),
+                                          "solver": dataclasses.asdict(sp)}))
+            ckpt = rd / output.CHECKPOINT
+            resume = (ckpt.exists() and not (rd / "summary.json").exists()
+                      and output.load_checkpoint(ckpt)[1].get("parameters") == want)
+            if rd.exists() and not resume:
                 shutil.rmtree(rd)
+            print(f"{name}: {'resumed' if resume else 'started'}", flush=True)
             t0 = time.perf_counter()
-            s = run(case, case.params(**kw), SolverParams(), rd, progress=False)
+            s = run(case, cp, sp, rd, progress=False, resume=resume)
             s["wall_seconds_total"] = time.perf_counter() - t0
             (rd / "checkpoint.npz").unlink(missing_ok=True)  # keep results, not the state
             _thin(rd / "timeseries.csv")
