@@ -288,13 +288,21 @@ def _tg3d_figure(labels: list[str]) -> None:
 
     plt = figures.plt
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    refs = sorted((lb for lb in labels if "ref" in lb), key=lambda lb: int(lb.split("_")[-1]))
+    top = 0.0
     for label in labels:
         e = _series(label)
-        style = "k-" if "ref" in label else "-"
+        # the finest reference solid black, coarser ones grey dashed
+        style = ("k-" if label == refs[-1] else "--") if label in refs else "-"
+        kw = {"color": "0.55"} if label in refs[:-1] else {}
         for a, key in zip(ax, ("E_k", "dissipation", "enstrophy"), strict=True):
-            a.plot(e["t"], e[key], style, label=label)
+            a.plot(e["t"], e[key], style, label=label, **kw)
             a.set_xlabel("t")
             a.set_ylabel(key)
+        if label in refs:
+            top = max(top, float(np.nanmax(e["dissipation"])))
+    if top > 0:  # a blown-up run's spikes would flatten the others
+        ax[1].set_ylim(-0.1 * top, 1.3 * top)
     ax[0].legend(fontsize=8)
     fig.suptitle("3-D Taylor-Green, Re = 1600 (enstrophy: hrSPH central differences, "
                  "reference spectral)", fontsize=9)
