@@ -49,8 +49,8 @@ def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
         }
     return {
         # From the exact parabola (the fluid's steady state) so that t = 1 (1.5 of the
-        # slowest relaxation times H^2 / (pi^2 nu)) is near steady at every n; 256^2 does not
-        # fit the time budget (viscous limit: 87 000 steps).
+        # slowest relaxation times H^2 / (pi^2 nu)) is near steady at every n; 256^2 is its
+        # own section below (viscous limit: 43 700 steps).
         "poiseuille": [(f"pois_{m}_{n}", "poiseuille",
                         {"n": n, "mask": m, "start": "parabola", "t_end": 1.0})
                        for n in (32, 64, 128) for m in ("heaviside", "smooth")],
