@@ -53,16 +53,11 @@ def _run(label: str, case_name: str, cp: dict, kind: str, np_: dict | None = Non
             return s
     # A run killed part-way (the end of a session) left a checkpoint but no summary: if it
     # is this run's, continue it rather than start over.
-    resume = False
-    ckpt = out / output.CHECKPOINT
-    if ckpt.exists() and (not old.exists() or json.loads(old.read_text())["status"]
-                          == "interrupted"):
-        _, meta = output.load_checkpoint(ckpt)
-        resume = meta.get("parameters") == json.loads(json.dumps(want))
+    resume = output.can_resume(out, want)
     if out.exists() and not resume:
         shutil.rmtree(out)
     print(f"[{label}] {kind} {case_name} {cp} {np_ or {}}"
-          + (f" resumed at t = {meta['t']:.4g}" if resume else "") + " ...", flush=True)
+          + (" resumed" if resume else "") + " ...", flush=True)
     t0 = time.perf_counter()
     if kind == "sph":
         s = solver.run(case, cpo, nump, out, progress=False, resume=resume)

@@ -96,11 +96,8 @@ def run_sections(sections: list[str], quick: bool) -> Path:
             rd = out_dir / "hrsph_penal_runs" / name
             cp, sp = case.params(**kw), SolverParams()
             # a run killed part-way (the end of a session) continues from its checkpoint
-            want = json.loads(json.dumps({"case": dataclasses.asdict(cp),
-                                          "solver": dataclasses.asdict(sp)}))
-            ckpt = rd / output.CHECKPOINT
-            resume = (ckpt.exists() and not (rd / "summary.json").exists()
-                      and output.load_checkpoint(ckpt)[1].get("parameters") == want)
+            resume = output.can_resume(rd, {"case": dataclasses.asdict(cp),
+                                            "solver": dataclasses.asdict(sp)})
             if rd.exists() and not resume:
                 shutil.rmtree(rd)
             print(f"{name}: {'resumed' if resume else 'started'}", flush=True)

@@ -82,3 +82,14 @@ def load_checkpoint(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         arrays = {k: data[k] for k in data.files if k != "__meta__"}
         meta = json.loads(str(data["__meta__"]))
     return arrays, meta
+
+
+def can_resume(out: Path, parameters: Mapping[str, Any]) -> bool:
+    """Whether the run directory holds an unfinished run (a checkpoint, and no summary or an
+    "interrupted" one) with exactly these parameters, so that it can continue."""
+    ckpt, summary = out / CHECKPOINT, out / "summary.json"
+    if not ckpt.exists():
+        return False
+    if summary.exists() and json.loads(summary.read_text()).get("status") != "interrupted":
+        return False
+    return load_checkpoint(ckpt)[1].get("parameters") == json.loads(json.dumps(parameters))

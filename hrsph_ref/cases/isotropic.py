@@ -134,15 +134,13 @@ def measures(p: Params, phys: Physics, cols: dict[str, Array]) -> dict[str, Any]
     piled = (cols["tail_slope"] > spectra.PILE_UP_SLOPE) & (
         cols["tail_fraction"] > TAIL_MIN_FRACTION)
     i = np.nonzero(piled)[0]
-    # series recorded before the grid-scale test existed have no such columns
-    g_ratio = cols.get("grid_ratio", np.zeros_like(cols["t"]))
-    g_frac = cols.get("grid_fraction", np.zeros_like(cols["t"]))
-    j = np.nonzero((g_ratio > 1.0) & (g_frac > TAIL_MIN_FRACTION))[0]
+    g_ratio = cols["grid_ratio"]
+    j = np.nonzero((g_ratio > 1.0) & (cols["grid_fraction"] > TAIL_MIN_FRACTION))[0]
     cfl = _lagrangian_cfl(cols)
     return {
         "grid_pile_up": bool(j.size),
         "grid_pile_up_t": float(cols["t"][j[0]]) if j.size else None,
-        "grid_ratio_max": float(np.nanmax(g_ratio)) if g_ratio.size else None,
+        "grid_ratio_max": float(np.nanmax(g_ratio)),
         "E_k_start": float(cols["E_k"][0]),
         "E_k_end": float(cols["E_k"][-1]),
         "tail_slope_end": float(cols["tail_slope"][-1]),
@@ -174,9 +172,8 @@ def verdict(summary: dict[str, Any]) -> str:
 def write(p: Params, phys: Physics, cols: dict[str, Array], s: Snapshot, out: Path) -> list[str]:
     output.write_csv(out / "energy.csv", {
         "t": cols["t"], "E_k": cols["E_k"], "tail_slope": cols["tail_slope"],
-        "tail_fraction": cols["tail_fraction"],
-        **{c: cols[c] for c in ("grid_ratio", "grid_fraction") if c in cols},
-        "lagrangian_cfl": _lagrangian_cfl(cols)})
+        "tail_fraction": cols["tail_fraction"], "grid_ratio": cols["grid_ratio"],
+        "grid_fraction": cols["grid_fraction"], "lagrangian_cfl": _lagrangian_cfl(cols)})
     k, e0 = spectra.energy_spectrum(initial_velocity(p), phys.length)
     _, e1 = spectra.energy_spectrum(s.u_mesh, phys.length)
     output.write_csv(out / "spectra.csv", {"k": k, "E_initial": e0, "E_end": e1})
