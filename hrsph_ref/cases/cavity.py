@@ -10,7 +10,9 @@ Output coordinates are the cavity's (origin at its lower-left corner). ``centrel
 (y, u along x = 0.5) and ``centreline_v.csv`` (x, v along y = 0.5), and the RMS and max
 differences from Ghia, Ghia & Shin (1982) at their points (linear interpolation of ours).
 Steady state: the relative change of the cavity's kinetic energy over the last unit of time,
-``ke_change_last_unit``, is reported (and ``steady`` when it is below ``steady_tol``).
+``ke_change_last_unit``, is reported (and ``steady`` when it is below ``steady_tol``), with
+``ke_range_last_span``, (max - min) / mean of that energy over the last 10 units (or the whole
+run if shorter), which shows an oscillation that one unit's change can miss.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from .base import Case, Snapshot
 
 Array = np.ndarray
 GHIA_RE = (100, 400, 1000, 3200, 5000, 7500, 10000)
+KE_SPAN = 10.0  # time over which ke_range_last_span (max - min) / mean is taken
 
 
 @dataclass
@@ -162,7 +165,12 @@ def measures(p: Params, phys: Physics, cols: dict[str, Array]) -> dict[str, obje
     change = abs(e[-1] - e_before) / e[-1] if e[-1] > 0 else math.nan
     diffs = {k: float(cols[k][-1]) for k in ("u_rms_diff", "u_max_diff", "v_rms_diff",
                                               "v_max_diff") if k in cols}
+    # the change over one unit misses a slow oscillation: also the range over the last span
+    span = min(KE_SPAN, float(t[-1] - t[0]))
+    last = e[t >= t[-1] - span]
+    ke_range = float((last.max() - last.min()) / last.mean()) if last.mean() > 0 else math.nan
     return {"ke_cavity_end": float(e[-1]), "ke_change_last_unit": float(change),
+            "ke_range_last_span": ke_range, "ke_span": span,
             "steady": bool(change < p.steady_tol), "steady_tol": p.steady_tol, **diffs}
 
 

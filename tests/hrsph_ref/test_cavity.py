@@ -34,3 +34,21 @@ def test_cavity_re100_coarse_within_stated_rms(tmp_path):
     # the lid and the bottom wall are held by the penalty: u = 1 and 0 there (within 1 %)
     assert abs(cu["u"][-1] - 1.0) < 0.01 and abs(cu["u"][0]) < 0.01
     assert (tmp_path / "velocity.png").exists() and (tmp_path / "lid.stl").exists()
+
+
+def test_steadiness_measures_tell_a_slow_oscillation_from_a_settled_run():
+    """An oscillation of period 70 and amplitude 2 % that ends on its crest changes the energy
+    by 0.02 (1 - cos(2 pi / 70)) = 8e-5 over the last unit: one unit's change calls it steady.
+    Its range over the last 10 units is 0.02 (1 - cos(2 pi 10 / 70)) = 0.0038 of the mean."""
+    from hrsph_ref.cases.cavity import measures
+
+    p = CASES["cavity"].params(n=32, re=1e4)
+    t = np.linspace(0.0, 50.0, 50001)
+    osc = 1.0 + 0.02 * np.cos(2 * np.pi * (t - 50.0) / 70.0)
+    m = measures(p, None, {"t": t, "ke_cavity": osc})
+    assert m["ke_change_last_unit"] < 1e-3 and m["steady"]
+    # over the last 10 units: 0.02 (1 - cos(2 pi 10 / 70)) / mean
+    expect = 0.02 * (1 - np.cos(2 * np.pi * 10 / 70)) / osc[t >= 40].mean()
+    assert abs(m["ke_range_last_span"] - expect) < 1e-6 and m["ke_span"] == 10.0
+    flat = measures(p, None, {"t": t, "ke_cavity": np.full_like(t, 0.03)})
+    assert flat["ke_range_last_span"] == 0.0 and flat["steady"]
