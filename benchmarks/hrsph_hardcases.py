@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from hrsph_ref import output, solver
+from hrsph_ref import output, solver, threads
 from hrsph_ref.cases import get_case
 from hrsph_ref.cases.isotropic import verdict as iso_verdict
 from hrsph_ref.params import SolverParams
@@ -353,9 +353,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("study", choices=["dsl", "tg3d", "isotropic"])
     p.add_argument("--only", default="", help="comma-separated run labels")
+    p.add_argument("--threads", type=int, default=None,
+                   help="threads per run (default: all cores; results agree to round-off)")
     a = p.parse_args(argv)
     only = set(a.only.split(",")) if a.only else None
-    {"dsl": dsl, "tg3d": tg3d, "isotropic": isotropic}[a.study](only)
+    with threads.use_threads(a.threads):
+        {"dsl": dsl, "tg3d": tg3d, "isotropic": isotropic}[a.study](only)
     return 0
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrsph_ref import output
+from hrsph_ref import output, threads
 from hrsph_ref.cases import CASES
 from hrsph_ref.params import SolverParams
 from hrsph_ref.solver import run
@@ -233,10 +233,13 @@ def main() -> None:
     ap.add_argument("--sections", nargs="*", default=list(SECTIONS), choices=SECTIONS)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--report", action="store_true", help="only rebuild the report")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="threads per run (default: all cores; results agree to round-off)")
     a = ap.parse_args()
     out_dir = RESULTS / ("hrsph_penal_quick" if a.quick else "")
     if not a.report:
-        out_dir = run_sections(a.sections, a.quick)
+        with threads.use_threads(a.threads):
+            out_dir = run_sections(a.sections, a.quick)
     report(out_dir)
 
 

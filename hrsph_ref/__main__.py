@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import output
+from . import output, threads
 from .cases import CASES, Case
 from .params import SolverParams
 
@@ -46,6 +46,12 @@ def _add_fields(parser: argparse.ArgumentParser, cls: type, title: str) -> None:
         )
 
 
+def _add_threads(c: argparse.ArgumentParser) -> None:
+    c.add_argument("--threads", type=int, default=None,
+                   help="threads for the kernels and FFTs, from 1 to the cores (default: all; "
+                   "results agree to round-off whatever the count)")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m hrsph_ref",
@@ -64,6 +70,7 @@ def _parser() -> argparse.ArgumentParser:
         c.add_argument("--resume", action="store_true",
                        help="continue from RUN_DIR/checkpoint.npz (may change --t-end)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
+        _add_threads(c)
     # The spectral reference: the same case options and files; its own numerics.
     from .reference.run import ReferenceParams
 
@@ -81,6 +88,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="continue an interrupted run from RUN_DIR/checkpoint.npz (written "
                        "every 5 min; the same options)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
+        _add_threads(c)
     sub.add_parser("list", help="cases, their parameters and defaults")
     return p
 
@@ -125,7 +133,7 @@ def _run(args: argparse.Namespace) -> int:
 
     case = CASES[args.case]
     given = {k: v for k, v in vars(args).items()
-             if k not in ("command", "case", "out", "resume", "quiet")}
+             if k not in ("command", "case", "out", "resume", "quiet", "threads")}
     base = None
     if args.resume:
         path = args.out / output.CHECKPOINT
@@ -133,7 +141,8 @@ def _run(args: argparse.Namespace) -> int:
             raise ValueError(f"resume: there is no checkpoint {path}")
         base = output.load_checkpoint(path)[1]["parameters"]
     cp, sp = _split(case, given, base)
-    s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet)
+    with threads.use_threads(args.threads):
+        s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet)
     pps = s["particle_steps_per_second"]
     print(f"{s['case']}: {s['status']} at t = {s['t']:.6g} after {s['steps']} steps, "
           f"{s['wall_seconds']:.1f} s wall"
@@ -153,11 +162,12 @@ def _reference(args: argparse.Namespace) -> int:
 
     case = CASES[args.case]
     given = {k: v for k, v in vars(args).items()
-             if k not in ("command", "case", "out", "quiet", "resume")}
+             if k not in ("command", "case", "out", "quiet", "resume", "threads")}
     case_names = {f.name for f in dataclasses.fields(case.params)}
     cp = case.params(**{k: v for k, v in given.items() if k in case_names})
     rp = ReferenceParams(**{k: v for k, v in given.items() if k not in case_names})
-    s = run_reference(case, cp, rp, args.out, progress=not args.quiet, resume=args.resume)
+    with threads.use_threads(args.threads):
+        s = run_reference(case, cp, rp, args.out, progress=not args.quiet, resume=args.resume)
     print(f"{s['case']} (spectral reference): {s['status']} at t = {s['t']:.6g} after "
           f"{s['steps']} steps, {s['wall_seconds']:.1f} s wall")
     _print_measures(s)

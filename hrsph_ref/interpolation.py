@@ -115,14 +115,14 @@ def _stencil_axis(xi: float, kid: int, sup: int, n: int, w: np.ndarray, idx: np.
 
 
 @numba.njit(cache=True, inline="always")
-def _p2m_2d(x, q, out, inv_h, kid, sup):
+def _p2m_2d(x, q, out, inv_h, kid, sup, lo, hi):
     nq = q.shape[0]
     nx, ny = out.shape[1], out.shape[2]
     wx = np.empty(4)
     wy = np.empty(4)
     ix = np.empty(4, dtype=np.int64)
     iy = np.empty(4, dtype=np.int64)
-    for p in range(x.shape[1]):
+    for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
         for a in range(sup):
@@ -134,7 +134,7 @@ def _p2m_2d(x, q, out, inv_h, kid, sup):
 
 
 @numba.njit(cache=True, inline="always")
-def _p2m_3d(x, q, out, inv_h, kid, sup):
+def _p2m_3d(x, q, out, inv_h, kid, sup, lo, hi):
     nq = q.shape[0]
     nx, ny, nz = out.shape[1], out.shape[2], out.shape[3]
     wx = np.empty(4)
@@ -143,7 +143,7 @@ def _p2m_3d(x, q, out, inv_h, kid, sup):
     ix = np.empty(4, dtype=np.int64)
     iy = np.empty(4, dtype=np.int64)
     iz = np.empty(4, dtype=np.int64)
-    for p in range(x.shape[1]):
+    for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
         _stencil_axis(x[2, p] * inv_h, kid, sup, nz, wz, iz)
@@ -159,14 +159,14 @@ def _p2m_3d(x, q, out, inv_h, kid, sup):
 
 
 @numba.njit(cache=True, inline="always")
-def _m2p_2d(x, f, out, inv_h, kid, sup):
+def _m2p_2d(x, f, out, inv_h, kid, sup, lo, hi):
     nf = f.shape[0]
     nx, ny = f.shape[1], f.shape[2]
     wx = np.empty(4)
     wy = np.empty(4)
     ix = np.empty(4, dtype=np.int64)
     iy = np.empty(4, dtype=np.int64)
-    for p in range(x.shape[1]):
+    for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
         for k in range(nf):
@@ -181,7 +181,7 @@ def _m2p_2d(x, f, out, inv_h, kid, sup):
 
 
 @numba.njit(cache=True, inline="always")
-def _m2p_3d(x, f, out, inv_h, kid, sup):
+def _m2p_3d(x, f, out, inv_h, kid, sup, lo, hi):
     nf = f.shape[0]
     nx, ny, nz = f.shape[1], f.shape[2], f.shape[3]
     wx = np.empty(4)
@@ -190,7 +190,7 @@ def _m2p_3d(x, f, out, inv_h, kid, sup):
     ix = np.empty(4, dtype=np.int64)
     iy = np.empty(4, dtype=np.int64)
     iz = np.empty(4, dtype=np.int64)
-    for p in range(x.shape[1]):
+    for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
         _stencil_axis(x[2, p] * inv_h, kid, sup, nz, wz, iz)
@@ -211,59 +211,129 @@ def _m2p_3d(x, f, out, inv_h, kid, sup):
 # unrolls the stencil loops, which makes the scatter about 1.6 times faster.
 @numba.njit(cache=True)
 def _p2m_2d_m4(x, q, out, inv_h):
-    _p2m_2d(x, q, out, inv_h, 0, 4)
+    _p2m_2d(x, q, out, inv_h, 0, 4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_2d_l2(x, q, out, inv_h):
-    _p2m_2d(x, q, out, inv_h, 1, 3)
+    _p2m_2d(x, q, out, inv_h, 1, 3, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_m4(x, q, out, inv_h):
-    _p2m_3d(x, q, out, inv_h, 0, 4)
+    _p2m_3d(x, q, out, inv_h, 0, 4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_l2(x, q, out, inv_h):
-    _p2m_3d(x, q, out, inv_h, 1, 3)
+    _p2m_3d(x, q, out, inv_h, 1, 3, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_2d_m4(x, f, out, inv_h):
-    _m2p_2d(x, f, out, inv_h, 0, 4)
+    _m2p_2d(x, f, out, inv_h, 0, 4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_2d_l2(x, f, out, inv_h):
-    _m2p_2d(x, f, out, inv_h, 1, 3)
+    _m2p_2d(x, f, out, inv_h, 1, 3, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_3d_m4(x, f, out, inv_h):
-    _m2p_3d(x, f, out, inv_h, 0, 4)
+    _m2p_3d(x, f, out, inv_h, 0, 4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_3d_l2(x, f, out, inv_h):
-    _m2p_3d(x, f, out, inv_h, 1, 3)
+    _m2p_3d(x, f, out, inv_h, 1, 3, 0, x.shape[1])
 
 
-_P2M = {(2, "m4"): _p2m_2d_m4, (2, "lambda2"): _p2m_2d_l2,
-        (3, "m4"): _p2m_3d_m4, (3, "lambda2"): _p2m_3d_l2}
-_M2P = {(2, "m4"): _m2p_2d_m4, (2, "lambda2"): _m2p_2d_l2,
-        (3, "m4"): _m2p_3d_m4, (3, "lambda2"): _m2p_3d_l2}
+# Parallel entry points: one contiguous range of particles per thread. The scatter writes into
+# a private mesh per thread (no two threads write one node), summed after.
+@numba.njit(cache=True, parallel=True)
+def _p2m_2d_m4_par(x, q, priv, inv_h):
+    nt, n = priv.shape[0], x.shape[1]
+    for t in numba.prange(nt):
+        _p2m_2d(x, q, priv[t], inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _p2m_2d_l2_par(x, q, priv, inv_h):
+    nt, n = priv.shape[0], x.shape[1]
+    for t in numba.prange(nt):
+        _p2m_2d(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _p2m_3d_m4_par(x, q, priv, inv_h):
+    nt, n = priv.shape[0], x.shape[1]
+    for t in numba.prange(nt):
+        _p2m_3d(x, q, priv[t], inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _p2m_3d_l2_par(x, q, priv, inv_h):
+    nt, n = priv.shape[0], x.shape[1]
+    for t in numba.prange(nt):
+        _p2m_3d(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _m2p_2d_m4_par(x, f, out, inv_h, nt):
+    n = x.shape[1]
+    for t in numba.prange(nt):
+        _m2p_2d(x, f, out, inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _m2p_2d_l2_par(x, f, out, inv_h, nt):
+    n = x.shape[1]
+    for t in numba.prange(nt):
+        _m2p_2d(x, f, out, inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _m2p_3d_m4_par(x, f, out, inv_h, nt):
+    n = x.shape[1]
+    for t in numba.prange(nt):
+        _m2p_3d(x, f, out, inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _m2p_3d_l2_par(x, f, out, inv_h, nt):
+    n = x.shape[1]
+    for t in numba.prange(nt):
+        _m2p_3d(x, f, out, inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+
+
+_KNAME = {"m4": "m4", "lambda2": "l2"}
+_FNS = {(op, d, k): (globals()[f"_{op}_{d}d_{kn}"], globals()[f"_{op}_{d}d_{kn}_par"])
+        for op in ("p2m", "m2p") for d in (2, 3) for k, kn in _KNAME.items()}
+# below this many particles the threads' start-up and the private meshes cost more than
+# they save
+PARALLEL_MIN_PARTICLES = 20_000
+
+
+def _threads(n_particles: int) -> int:
+    return numba.get_num_threads() if n_particles >= PARALLEL_MIN_PARTICLES else 1
 
 
 def p2m_numba(x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str = "m4") -> Array:
     q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
     x = np.ascontiguousarray(x, dtype=np.float64)
     get_kernel(kernel)
-    fn = _P2M.get((len(shape), kernel))
-    if fn is None:
+    fns = _FNS.get(("p2m", len(shape), kernel))
+    if fns is None:
         return p2m_numpy(x, q, shape, h, kernel)  # 1-D and 4-D are for tests only
-    out = np.zeros((q.shape[0], *shape))
-    fn(x, q, out, 1.0 / h)
+    nt = _threads(x.shape[1])
+    if nt == 1:
+        out = np.zeros((q.shape[0], *shape))
+        fns[0](x, q, out, 1.0 / h)
+        return out
+    priv = np.zeros((nt, q.shape[0], *shape))
+    fns[1](x, q, priv, 1.0 / h)
+    return priv.sum(axis=0)
     return out
 
 
@@ -271,11 +341,15 @@ def m2p_numba(x: Array, f: Array, h: float, kernel: str = "m4") -> Array:
     x = np.ascontiguousarray(x, dtype=np.float64)
     f = np.ascontiguousarray(f, dtype=np.float64)
     get_kernel(kernel)
-    fn = _M2P.get((f.ndim - 1, kernel))
-    if fn is None:
+    fns = _FNS.get(("m2p", f.ndim - 1, kernel))
+    if fns is None:
         return m2p_numpy(x, f, h, kernel)
     out = np.empty((f.shape[0], x.shape[1]))
-    fn(x, f, out, 1.0 / h)
+    nt = _threads(x.shape[1])
+    if nt == 1:
+        fns[0](x, f, out, 1.0 / h)
+    else:
+        fns[1](x, f, out, 1.0 / h, nt)
     return out
 
 

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
@@ -65,12 +66,12 @@ class Grid:
 
 def forward(u: Array, dim: int) -> CArray:
     axes = tuple(range(1, dim + 1))
-    return np.fft.rfftn(u, axes=axes)
+    return scipy.fft.rfftn(u, axes=axes)  # scipy's: threads (hrsph_ref.threads.use_threads)
 
 
 def inverse(uh: CArray, grid: Grid) -> Array:
     axes = tuple(range(1, grid.dim + 1))
-    return np.fft.irfftn(uh, s=grid.shape, axes=axes)
+    return scipy.fft.irfftn(uh, s=grid.shape, axes=axes)
 
 
 def project(vh: CArray, k: list[Array], k2: Array) -> CArray:

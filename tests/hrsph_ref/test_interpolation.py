@@ -100,6 +100,56 @@ def test_numba_hot_path_agrees_with_numpy_reference(dim, kernel):
                                rtol=0, atol=1e-13)
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("kernel", ["m4", "lambda2"])
+@pytest.mark.parametrize("nt", [2, 3])
+def test_parallel_kernels_split_the_particles_and_agree_with_numpy(dim, kernel, nt):
+    """The parallel entry points called with nt particle ranges directly (so the split is
+    tested whatever the machine's thread count), against the NumPy reference; the ranges'
+    ends (N = 7^d is odd) are where a lost or doubled particle would show."""
+    from hrsph_ref.interpolation import _FNS
+
+    n = 14 if dim == 2 else 7
+    h = 1.0 / n
+    x = scattered(dim, n, h, 1.5)
+    q = rng.normal(size=(dim + 1, n**dim))
+    priv = np.zeros((nt, dim + 1, *(n,) * dim))
+    _FNS[("p2m", dim, kernel)][1](x, q, priv, 1.0 / h)
+    assert np.abs(priv).sum(axis=tuple(range(1, priv.ndim))).min() > 0  # every thread worked
+    np.testing.assert_allclose(priv.sum(axis=0), p2m_numpy(x, q, (n,) * dim, h, kernel),
+                               rtol=0, atol=1e-13)
+    f = rng.normal(size=(dim, *(n,) * dim))
+    out = np.full((dim, n**dim), np.nan)
+    _FNS[("m2p", dim, kernel)][1](x, f, out, 1.0 / h, nt)
+    np.testing.assert_allclose(out, m2p_numpy(x, f, h, kernel), rtol=0, atol=1e-13)
+
+
+def test_dispatch_uses_the_threads_above_the_threshold():
+    """Above PARALLEL_MIN_PARTICLES the public p2m/m2p take the parallel path with every
+    thread numba has; the result equals the serial one to round-off."""
+    import numba
+
+    from hrsph_ref import interpolation as it
+
+    n = 48
+    h = 1.0 / n
+    x = scattered(2, n, h, 1.2)
+    x = np.concatenate([x, x + 0.3 * h], axis=1)  # 4608 particles
+    q = rng.normal(size=(3, x.shape[1]))
+    f = rng.normal(size=(2, n, n))
+    old = it.PARALLEL_MIN_PARTICLES
+    try:
+        it.PARALLEL_MIN_PARTICLES = 1000
+        assert it._threads(x.shape[1]) == numba.get_num_threads()
+        a, b = p2m_numba(x, q, (n, n), h), m2p_numba(x, f, h)
+        it.PARALLEL_MIN_PARTICLES = 10**9
+        assert it._threads(x.shape[1]) == 1
+        np.testing.assert_allclose(a, p2m_numba(x, q, (n, n), h), rtol=0, atol=1e-13)
+        np.testing.assert_allclose(b, m2p_numba(x, f, h), rtol=0, atol=1e-13)
+    finally:
+        it.PARALLEL_MIN_PARTICLES = old
+
+
 def test_m2p_is_the_transpose_of_p2m():
     # <P2M q, f>_mesh = <q, M2P f>_particles: the two use the same weights.
     n, h = 16, 1 / 16
