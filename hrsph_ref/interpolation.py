@@ -133,29 +133,36 @@ def _p2m_2d(x, q, out, inv_h, kid, sup, lo, hi):
                     out[k, i, iy[b]] += wa * wy[b]
 
 
+# The 3-D scatter writes a node-major mesh, out[i, j, k, field]: the fields of a node side by
+# side make it about 1.4 times faster than field-major out[field, i, j, k] (in 2-D, with its
+# short stencil, field-major plus no transpose is faster: 14 against 18 ms at 400^2).
 @numba.njit(cache=True, inline="always")
 def _p2m_3d(x, q, out, inv_h, kid, sup, lo, hi):
     nq = q.shape[0]
-    nx, ny, nz = out.shape[1], out.shape[2], out.shape[3]
+    nx, ny, nz = out.shape[0], out.shape[1], out.shape[2]
     wx = np.empty(4)
     wy = np.empty(4)
     wz = np.empty(4)
     ix = np.empty(4, dtype=np.int64)
     iy = np.empty(4, dtype=np.int64)
     iz = np.empty(4, dtype=np.int64)
+    qp = np.empty(nq)
     for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
         _stencil_axis(x[2, p] * inv_h, kid, sup, nz, wz, iz)
+        for k in range(nq):
+            qp[k] = q[k, p]
         for a in range(sup):
             i = ix[a]
             for b in range(sup):
                 j = iy[b]
                 wab = wx[a] * wy[b]
-                for k in range(nq):
-                    wq = wab * q[k, p]
-                    for c in range(sup):
-                        out[k, i, j, iz[c]] += wq * wz[c]
+                for c in range(sup):
+                    w = wab * wz[c]
+                    cell = out[i, j, iz[c]]
+                    for k in range(nq):
+                        cell[k] += w * qp[k]
 
 
 @numba.njit(cache=True, inline="always")
@@ -327,13 +334,17 @@ def p2m_numba(x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str 
     if fns is None:
         return p2m_numpy(x, q, shape, h, kernel)  # 1-D and 4-D are for tests only
     nt = _threads(x.shape[1])
+    mesh = (*shape, q.shape[0]) if len(shape) == 3 else (q.shape[0], *shape)
     if nt == 1:
-        out = np.zeros((q.shape[0], *shape))
+        out = np.zeros(mesh)
         fns[0](x, q, out, 1.0 / h)
-        return out
-    priv = np.zeros((nt, q.shape[0], *shape))
-    fns[1](x, q, priv, 1.0 / h)
-    return priv.sum(axis=0)
+    else:
+        priv = np.zeros((nt, *mesh))
+        fns[1](x, q, priv, 1.0 / h)
+        out = priv.sum(axis=0)
+    if len(shape) == 3:  # to field-major, as everything else
+        out = np.ascontiguousarray(np.moveaxis(out, -1, 0))
+    return out
     return out
 
 

@@ -113,11 +113,14 @@ def test_parallel_kernels_split_the_particles_and_agree_with_numpy(dim, kernel, 
     h = 1.0 / n
     x = scattered(dim, n, h, 1.5)
     q = rng.normal(size=(dim + 1, n**dim))
-    priv = np.zeros((nt, dim + 1, *(n,) * dim))
+    # 3-D meshes are node-major (fields last), 2-D field-major
+    mesh = (*(n,) * dim, dim + 1) if dim == 3 else (dim + 1, *(n,) * dim)
+    priv = np.zeros((nt, *mesh))
     _FNS[("p2m", dim, kernel)][1](x, q, priv, 1.0 / h)
     assert np.abs(priv).sum(axis=tuple(range(1, priv.ndim))).min() > 0  # every thread worked
-    np.testing.assert_allclose(priv.sum(axis=0), p2m_numpy(x, q, (n,) * dim, h, kernel),
-                               rtol=0, atol=1e-13)
+    got = priv.sum(axis=0)
+    got = np.moveaxis(got, -1, 0) if dim == 3 else got
+    np.testing.assert_allclose(got, p2m_numpy(x, q, (n,) * dim, h, kernel), rtol=0, atol=1e-13)
     f = rng.normal(size=(dim, *(n,) * dim))
     out = np.full((dim, n**dim), np.nan)
     _FNS[("m2p", dim, kernel)][1](x, f, out, 1.0 / h, nt)
