@@ -13,6 +13,7 @@ stencil sums to zero on the periodic mesh).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -28,14 +29,22 @@ def check_order(order: int) -> int:
     return order
 
 
-def high_order_filter(f: Array, sigma: float, order: int = 6, axes: tuple[int, ...] = ()) -> Array:
-    """Filtered copy of f along ``axes`` (default: every axis)."""
+def high_order_filter(f: Array, sigma: float, order: int = 6, axes: tuple[int, ...] = (),
+                      backend: str = "numba") -> Array:
+    """Filtered copy of f along ``axes`` (default: every axis). Stacks of 2-D or 3-D fields
+    filtered along their mesh axes (the remeshing's case) take one fused numba pass on every
+    thread; anything else, or ``backend = "numpy"``, the NumPy rolls (the reference)."""
     check_order(order)
     axes = axes or tuple(range(f.ndim))
     coef = _STENCILS[order]
     half = order // 2
     # (-1)^(q/2) delta^q is positive semi-definite; its odd-even eigenvalue is 2^q.
     scale = sigma / 2**order * (-1) ** half
+    if backend == "numba" and f.ndim in (3, 4) and axes == tuple(range(1, f.ndim)):
+        f = np.ascontiguousarray(f, dtype=np.float64)
+        out = np.empty_like(f)
+        (_fused_2d if f.ndim == 3 else _fused_3d)(f, out, scale, np.array(coef))
+        return out
     out = f.copy()
     for ax in axes:
         acc = np.zeros_like(f)
@@ -43,3 +52,54 @@ def high_order_filter(f: Array, sigma: float, order: int = 6, axes: tuple[int, .
             acc += c * np.roll(f, half - j, ax)
         out -= scale * acc
     return out
+
+
+# The axes' filters act on the unfiltered f and add up (out = f - scale sum_axes delta^q f),
+# so one pass over the mesh reads each point's 3 q + 1 neighbours once, instead of q + 1
+# rolled copies of the whole mesh per axis. Rows along the last (contiguous) axis: the other
+# axes' terms are whole shifted rows, which vectorise; the last axis wraps at its ends only.
+@numba.njit(cache=True, inline="always")
+def _row(f_rows, out_row, centre, scale, coef, half):
+    """out_row = centre - scale (sum_s coef_s sum_r f_rows[r][s] + the last axis' term)."""
+    n = centre.size
+    q = coef.size
+    acc = np.zeros(n)
+    for r in range(len(f_rows)):
+        rows = f_rows[r]
+        for s in range(q):
+            c = coef[s]
+            row = rows[s]
+            for m in range(n):
+                acc[m] += c * row[m]
+    for m in range(n):
+        if half <= m < n - half:
+            for s in range(q):
+                acc[m] += coef[s] * centre[m + s - half]
+        else:
+            for s in range(q):
+                acc[m] += coef[s] * centre[(m + s - half) % n]
+        out_row[m] = centre[m] - scale * acc[m]
+
+
+@numba.njit(cache=True, parallel=True)
+def _fused_2d(f, out, scale, coef):
+    nf, nx, ny = f.shape
+    q = coef.size
+    half = (q - 1) // 2
+    for i in numba.prange(nx):
+        for k in range(nf):
+            xs = [f[k, (i + s - half) % nx] for s in range(q)]
+            _row([xs], out[k, i], f[k, i], scale, coef, half)
+
+
+@numba.njit(cache=True, parallel=True)
+def _fused_3d(f, out, scale, coef):
+    nf, nx, ny, nz = f.shape
+    q = coef.size
+    half = (q - 1) // 2
+    for i in numba.prange(nx):
+        for k in range(nf):
+            for j in range(ny):
+                xs = [f[k, (i + s - half) % nx, j] for s in range(q)]
+                ys = [f[k, i, (j + s - half) % ny] for s in range(q)]
+                _row([xs, ys], out[k, i, j], f[k, i, j], scale, coef, half)

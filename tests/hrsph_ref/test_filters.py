@@ -37,6 +37,24 @@ def test_remesh_filter_conserves_mass_and_momentum_and_damps_odd_even_noise():
     assert abs(checker @ m1) < 0.01 * abs(checker @ m0)  # the odd-even mass mode is gone
 
 
+@pytest.mark.parametrize("shape", [(3, 9, 12), (4, 7, 10, 9)])
+@pytest.mark.parametrize("order", [4, 6])
+def test_fused_numba_filter_agrees_with_numpy_rolls(shape, order):
+    """The fused pass (stacks of meshes along their mesh axes) against the rolls, on odd and
+    even, unequal sizes (the wrap at both ends of every axis); and a 3-D mode's factor."""
+    f = np.random.default_rng(3).normal(size=shape)
+    axes = tuple(range(1, f.ndim))
+    np.testing.assert_allclose(high_order_filter(f, 0.3, order, axes),
+                               high_order_filter(f, 0.3, order, axes, backend="numpy"),
+                               rtol=0, atol=1e-14)
+    n = 16
+    i = np.indices((n, n, n))
+    mode = np.cos(2 * math.pi * (3 * i[0] + 5 * i[1] + 8 * i[2]) / n)[None]
+    factor = 1 - 0.3 * sum(math.sin(math.pi * k / n) ** order for k in (3, 5, 8))
+    np.testing.assert_allclose(high_order_filter(mode, 0.3, order, (1, 2, 3)), factor * mode,
+                               atol=1e-13)
+
+
 def test_bad_filter_order_is_refused():
     with pytest.raises(ValueError, match="filter_order = 8 is not allowed; allowed: 4, 6"):
         high_order_filter(np.zeros(8), 0.5, 8)
