@@ -385,3 +385,25 @@ def solid_mask_2d(
     if (chi >= 1.0).all():
         raise GeometryError(f"{name} covers the whole domain: no fluid is left")
     return chi, sd
+
+
+def solid_mask_3d(
+    triangles: Array, nodes: Array, h: float, kind: str, band: float = 4.0, name: str = "stl",
+    solid: str = "inside",
+) -> tuple[Array, Array]:
+    """(chi, signed distance, negative in the solid) on the nodes (3, N) of a 3-D case for a
+    closed STL; ``solid`` says which side of it is solid ("outside": a duct or pipe whose
+    STL is the fluid's volume). Distances are not periodic: the surface must not come
+    within the band of a periodic edge, except where it runs on beyond the box (a pipe's
+    length). Refused if the solid covers no node or every node."""
+    if solid not in ("inside", "outside"):
+        raise ValueError(f"solid = {solid!r} is not known; allowed: inside, outside")
+    sd = signed_distance_3d(nodes.T, triangles)
+    if solid == "outside":
+        sd = -sd
+    chi = mask_from_distance(sd, kind, h, band)
+    if not (chi > 0).any():
+        raise GeometryError(f"{name}: the solid covers no mesh node of the domain")
+    if (chi >= 1.0).all():
+        raise GeometryError(f"{name} covers the whole domain: no fluid is left")
+    return chi, sd
