@@ -21,7 +21,8 @@ EXIT_BAD_INPUT = 2
 PENALISED_KEYS = ("linf_end", "wall_shift_cells_end", "drag_x", "drag_coefficient",
                   "u_rms_diff", "u_max_diff", "v_rms_diff", "v_max_diff", "steady",
                   "err_90_direct", "err_90_reflected", "err_135_direct", "err_180_all",
-                  "drag_x_end")
+                  "drag_x_end", "curvature_ratio_end", "drag_over_body_force",
+                  "ke_range_last_span")
 EXIT_UNSTABLE = 3
 
 
