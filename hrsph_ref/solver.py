@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
@@ -388,6 +389,7 @@ def run(
         "wall_seconds": rn.wall_before + wall,
         "wall_seconds_this_invocation": wall,
         "particle_steps_per_second": phys.particles * steps_now / wall if steps_now else None,
+        "threads": numba.get_num_threads(),  # of this invocation (not a parameter)
         "binding_limit": rn.binding.most_common(1)[0][0] if rn.binding else None,
         "binding_counts": dict(rn.binding),
         "dt_min": float(np.nanmin(cols["dt"])) if state.step else None,

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.fft
 from tqdm import tqdm
 
 from .. import output
@@ -190,6 +191,7 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
         "t": t,
         "steps": step,
         "wall_seconds": wall,
+        "threads": scipy.fft.get_workers(),  # FFT workers of this invocation
         "dt_min": min(dts) if dts else None,
         "dt_max": max(dts) if dts else None,
         "divergence_max_end": sp.divergence_max(uh, grid),
