@@ -120,9 +120,10 @@ def _report() -> None:
         "tg3d": ("3-D Taylor-Green, Re = 1600, to t = 20. Errors relative to the spectral "
                  "reference at the finest resolution run: max over t of |E - E_ref| / E_ref(0) "
                  "and of |eps - eps_ref| / max eps_ref.",
-                 ["label", "solver", "n", "remesh_every", "filter", "status", "steps", "wall_s",
-                  "threads", "E_k_end", "eps_peak", "eps_peak_t", "Z_peak", "Z_peak_t", "E_err_max",
-                  "E_err_end", "eps_err_max", "mu_eff_ratio_peak", "verdict"]),
+                 ["label", "solver", "n", "remesh_every", "filter", "ma", "status", "steps",
+                  "wall_s", "threads", "eps_ratio_t2", "E_k_end", "eps_peak", "eps_peak_t",
+                  "Z_peak", "Z_peak_t", "E_err_max", "E_err_end", "eps_err_max",
+                  "mu_eff_ratio_peak", "verdict"]),
         "isotropic": ("Isotropic turbulence, 64^3 unless stated, from a random solenoidal "
                       "field E(k) ~ k^4 exp(-2 (k/4)^2), max |u| = 1 (u' = 0.217), seed 1 "
                       "(not the JHU snapshot). Unforced: the energy decays.",
@@ -230,7 +231,15 @@ TG_RUNS = [
     # and 96^3 (5 times the cost of 64^3) for the resolution's trend at the default.
     ("tg3d_sph_64_f025", "sph", {"n": 64}, {"filter": 0.25}),
     ("tg3d_sph_96", "sph", {"n": 96}, {}),
+    # Where the excess dissipation of the laminar phase comes from, at 32^3 (2 min each): the
+    # filter (a quarter of it, none) or the remeshing, which the acoustic step makes frequent
+    # (Ma 0.05: twice the steps, and so twice the remeshings, over the same time)
+    ("tg3d_sph_32", "sph", {"n": 32}, {}),
+    ("tg3d_sph_32_f025", "sph", {"n": 32}, {"filter": 0.25}),
+    ("tg3d_sph_32_f0", "sph", {"n": 32}, {"filter": 0.0}),
+    ("tg3d_sph_32_ma005", "sph", {"n": 32, "ma": 0.05}, {}),
 ]
+LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
 
 
 def tg3d(only: set[str] | None) -> None:
@@ -247,6 +256,7 @@ def tg3d(only: set[str] | None) -> None:
         row = {"label": label, "solver": kind, "n": cp["n"],
                "remesh_every": np_.get("remesh_every", 1) if kind == "sph" else None,
                "filter": np_.get("filter", SolverParams().filter) if kind == "sph" else None,
+               "ma": cp.get("ma", 0.1) if kind == "sph" else None,
                "status": s["status"], "steps": s["steps"], "wall_s": s["wall_seconds"],
                "threads": s.get("threads", 1), "E_k_end": s["E_k_end"],
                "eps_peak": s["dissipation_peak"],
@@ -259,7 +269,10 @@ def tg3d(only: set[str] | None) -> None:
         shutil.copy(RUNS / label / "energy.png", RESULTS / f"hrsph_hard_{label}.png")
         _store("tg3d", rows)
         _report()
-        _tg3d_figure([r["label"] for r in rows])
+        _tg3d_figure([r["label"] for r in rows if r["n"] >= 64])
+        if refs and any(r["solver"] == "sph" for r in rows):
+            _tg3d_laminar_figure([r["label"] for r in rows if r["solver"] == "sph"],
+                                 refs[max(refs)])
 
 
 def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
@@ -277,6 +290,9 @@ def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
         row["E_err_end"] = float((ei[ok][-1] - r["E_k"][ok][-1]) / r["E_k"][ok][-1])
         row["eps_err_max"] = float(np.max(np.abs(di - r["dissipation"])[ok])
                                    / np.max(r["dissipation"]))
+        if e["t"][-1] >= LAMINAR_T:
+            row["eps_ratio_t2"] = float(np.interp(LAMINAR_T, e["t"], e["dissipation"])
+                                        / np.interp(LAMINAR_T, r["t"], r["dissipation"]))
         row["reference"] = ref_label
         row["verdict"] = row["verdict"].split("; E_k off")[0] + (
             f"; E_k off by up to {100 * row['E_err_max']:.3g} % of E(0), dissipation by up "
@@ -309,6 +325,30 @@ def _tg3d_figure(labels: list[str]) -> None:
                  "reference spectral)", fontsize=9)
     fig.tight_layout()
     fig.savefig(RESULTS / "hrsph_hard_tg3d_compare.png", dpi=100)
+    plt.close(fig)
+
+
+def _tg3d_laminar_figure(labels: list[str], ref_label: str) -> None:
+    """The hrSPH runs' dissipation over the reference's, against t (up to the peak)."""
+    from hrsph_ref import figures
+
+    plt = figures.plt
+    r = _series(ref_label)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label in labels:
+        e = _series(label)
+        t = e["t"][(e["t"] > 0.2) & (e["t"] <= 10.0)]
+        ax.plot(t, np.interp(t, e["t"], e["dissipation"])
+                / np.interp(t, r["t"], r["dissipation"]), label=label)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.axvline(LAMINAR_T, color="0.6", ls=":")
+    ax.set_ylim(0.0, 5.0)
+    ax.set_xlabel("t")
+    ax.set_ylabel(f"-dE/dt over {ref_label}'s")
+    ax.legend(fontsize=7)
+    ax.set_title("3-D Taylor-Green, Re = 1600: hrSPH's excess dissipation", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(RESULTS / "hrsph_hard_tg3d_laminar.png", dpi=100)
     plt.close(fig)
 
 

@@ -72,17 +72,20 @@ def _plan(quick: bool) -> dict[str, list[tuple[str, str, dict]]]:
         # about 35 min), cavity 200^2 (8 x 100^2's cost: about 45 min at Re 100, 1 h at 1000).
         "acoustic600": [("ac_600", "acoustic-scattering", {"n": 600, "t_end": 10.0})],
         "cylinder200": [("cyl_re1_200", "cylinder", {"n": 200})],
-        "cavity200": [("cav_re100_200", "cavity", {"n": 200, "re": 100.0, "t_end": 20.0})],
+        # t = 12 (not 20 as on the coarser grids: 100^2 had settled to 1e-5 by then; 30 min)
+        "cavity200": [("cav_re100_200", "cavity", {"n": 200, "re": 100.0, "t_end": 12.0})],
         "cavity1000_200": [("cav_re1000_200", "cavity",
                             {"n": 200, "re": 1000.0, "t_end": 50.0})],
-        # Re = 1e4 on 100^2 only: the acoustic step is Re's alone (8e-4), 250 000 steps to
-        # t = 200, about 30 min; whether it settles is what the run is for
+        # Re = 1e4 on 100^2 only: the acoustic step is Re's alone (8e-4), 190 000 steps to
+        # t = 150, about 25 min; whether it settles is what the run is for
         "cavity10000": [("cav_re10000_100", "cavity",
-                         {"n": 100, "re": 10000.0, "t_end": 200.0})],
+                         {"n": 100, "re": 10000.0, "t_end": 150.0})],
         # the 3-D case: from the parabola to t = 1 (4.7 relaxation times), viscous step; 48^3
-        # is 1540 steps of 110 592 particles, about 7 min
+        # is 1540 steps of 110 592 particles, about 7 min (Heaviside only, for time)
         "pipe": [(f"pipe_{m}_{n}", "pipe", {"n": n, "mask": m, "start": "parabola", "t_end": 1.0})
-                 for n in (24, 32, 48) for m in ("heaviside", "smooth")],
+                 for n in (24, 32) for m in ("heaviside", "smooth")]
+        + [("pipe_heaviside_48", "pipe",
+            {"n": 48, "mask": "heaviside", "start": "parabola", "t_end": 1.0})],
         # 256^2: 43 700 steps at the viscous limit, about 35 min each here
         "poiseuille256": [("pois_smooth_256", "poiseuille",
                            {"n": 256, "mask": "smooth", "start": "parabola", "t_end": 1.0})],
