@@ -271,8 +271,8 @@ def tg3d(only: set[str] | None) -> None:
         _report()
         _tg3d_figure([r["label"] for r in rows if r["n"] >= 64])
         if refs and any(r["solver"] == "sph" for r in rows):
-            _tg3d_laminar_figure([r["label"] for r in rows if r["solver"] == "sph"],
-                                 refs[max(refs)])
+            _tg3d_laminar_figure([r["label"] for r in rows if r["solver"] == "sph"
+                                  and r["status"] == "completed"], refs[max(refs)])
 
 
 def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
