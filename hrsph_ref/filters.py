@@ -33,8 +33,11 @@ def high_order_filter(f: Array, sigma: float, order: int = 6, axes: tuple[int, .
                       backend: str = "numba") -> Array:
     """Filtered copy of f along ``axes`` (default: every axis). Stacks of 2-D or 3-D fields
     filtered along their mesh axes (the remeshing's case) take one fused numba pass on every
-    thread; anything else, or ``backend = "numpy"``, the NumPy rolls (the reference)."""
+    thread (in float64); anything else, or ``backend = "numpy"``, the NumPy rolls (the
+    reference, in f's dtype)."""
     check_order(order)
+    if backend not in ("numba", "numpy"):
+        raise ValueError(f"backend = {backend!r} is not known; allowed: numba, numpy")
     axes = axes or tuple(range(f.ndim))
     coef = _STENCILS[order]
     half = order // 2

@@ -322,7 +322,7 @@ _FNS = {(op, d, k): (globals()[f"_{op}_{d}d_{kn}"], globals()[f"_{op}_{d}d_{kn}_
 PARALLEL_MIN_PARTICLES = 20_000
 
 
-def _threads(n_particles: int) -> int:
+def kernel_threads(n_particles: int) -> int:
     return numba.get_num_threads() if n_particles >= PARALLEL_MIN_PARTICLES else 1
 
 
@@ -333,18 +333,18 @@ def p2m_numba(x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str 
     fns = _FNS.get(("p2m", len(shape), kernel))
     if fns is None:
         return p2m_numpy(x, q, shape, h, kernel)  # 1-D and 4-D are for tests only
-    nt = _threads(x.shape[1])
+    nt = kernel_threads(x.shape[1])
     mesh = (*shape, q.shape[0]) if len(shape) == 3 else (q.shape[0], *shape)
     if nt == 1:
         out = np.zeros(mesh)
         fns[0](x, q, out, 1.0 / h)
     else:
+        # memory nt x mesh, and the sum is serial: fine on a few cores, a limit on many
         priv = np.zeros((nt, *mesh))
         fns[1](x, q, priv, 1.0 / h)
         out = priv.sum(axis=0)
     if len(shape) == 3:  # to field-major, as everything else
         out = np.ascontiguousarray(np.moveaxis(out, -1, 0))
-    return out
     return out
 
 
@@ -356,7 +356,7 @@ def m2p_numba(x: Array, f: Array, h: float, kernel: str = "m4") -> Array:
     if fns is None:
         return m2p_numpy(x, f, h, kernel)
     out = np.empty((f.shape[0], x.shape[1]))
-    nt = _threads(x.shape[1])
+    nt = kernel_threads(x.shape[1])
     if nt == 1:
         fns[0](x, f, out, 1.0 / h)
     else:
@@ -411,7 +411,7 @@ def remesh(
     if filter_strength > 0.0:
         # sigma / d per axis: the mode that is odd-even along every axis loses sigma.
         mesh = high_order_filter(mesh, filter_strength / len(shape), filter_order,
-                                 axes=tuple(range(1, mesh.ndim)))
+                                 axes=tuple(range(1, mesh.ndim)), backend=backend)
     mesh = mesh.reshape(q.shape[0], -1)
     m_new = mesh[0]
     u_new = mesh[1:] / m_new

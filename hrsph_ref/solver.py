@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
@@ -27,7 +26,7 @@ from . import timestep as ts
 from .cases.base import Case, Snapshot
 from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
 from .integrators import get_integrator
-from .interpolation import m2p, node_positions, p2m, remesh
+from .interpolation import kernel_threads, m2p, node_positions, p2m, remesh
 from .params import Physics, SolverParams
 
 Array = NDArray[np.float64]
@@ -389,7 +388,8 @@ def run(
         "wall_seconds": rn.wall_before + wall,
         "wall_seconds_this_invocation": wall,
         "particle_steps_per_second": phys.particles * steps_now / wall if steps_now else None,
-        "threads": numba.get_num_threads(),  # of this invocation (not a parameter)
+        # the kernels' threads in this invocation (not a parameter; small runs stay serial)
+        "threads": kernel_threads(phys.particles),
         "binding_limit": rn.binding.most_common(1)[0][0] if rn.binding else None,
         "binding_counts": dict(rn.binding),
         "dt_min": float(np.nanmin(cols["dt"])) if state.step else None,

@@ -33,7 +33,7 @@ from .poiseuille import STARTS, late_mean
 Array = np.ndarray
 RADIUS = 0.35
 AXIS = (0.5, 0.5)
-SIDES = 64  # the polygon's mean radius is R to second order; its vertices 3e-4 R out
+SIDES = 64  # the polygon's mean radius is R to second order; its vertices 8e-4 R out
 J01 = 2.404825557695773  # first zero of J0: the slowest transient decays as exp(-nu j^2 t / R^2)
 
 

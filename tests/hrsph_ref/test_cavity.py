@@ -39,7 +39,8 @@ def test_cavity_re100_coarse_within_stated_rms(tmp_path):
 def test_steadiness_measures_tell_a_slow_oscillation_from_a_settled_run():
     """An oscillation of period 70 and amplitude 2 % that ends on its crest changes the energy
     by 0.02 (1 - cos(2 pi / 70)) = 8e-5 over the last unit: one unit's change calls it steady.
-    Its range over the last 10 units is 0.02 (1 - cos(2 pi 10 / 70)) = 0.0038 of the mean."""
+    Its range over the last 10 units is 0.02 (1 - cos(2 pi 10 / 70)) = 0.0075 of the mean.
+    (The range is reported beside ``steady``; the verdict stays the one-unit test's.)"""
     from hrsph_ref.cases.cavity import measures
 
     p = CASES["cavity"].params(n=32, re=1e4)

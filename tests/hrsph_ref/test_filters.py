@@ -37,7 +37,7 @@ def test_remesh_filter_conserves_mass_and_momentum_and_damps_odd_even_noise():
     assert abs(checker @ m1) < 0.01 * abs(checker @ m0)  # the odd-even mass mode is gone
 
 
-@pytest.mark.parametrize("shape", [(3, 9, 12), (4, 7, 10, 9)])
+@pytest.mark.parametrize("shape", [(3, 9, 12), (4, 7, 10, 9), (2, 4, 6), (1, 6, 3, 2)])
 @pytest.mark.parametrize("order", [4, 6])
 def test_fused_numba_filter_agrees_with_numpy_rolls(shape, order):
     """The fused pass (stacks of meshes along their mesh axes) against the rolls, on odd and

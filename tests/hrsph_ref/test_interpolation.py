@@ -1,5 +1,6 @@
 """Particle-mesh interpolation: reproduction, conservation, remeshing, numba against NumPy."""
 
+import numba
 import numpy as np
 import pytest
 
@@ -106,10 +107,11 @@ def test_numba_hot_path_agrees_with_numpy_reference(dim, kernel):
 def test_parallel_kernels_split_the_particles_and_agree_with_numpy(dim, kernel, nt):
     """The parallel entry points called with nt particle ranges directly (so the split is
     tested whatever the machine's thread count), against the NumPy reference; the ranges'
-    ends (N = 7^d is odd) are where a lost or doubled particle would show."""
+    ends (N = 7^2 or 7^3, odd: unequal ranges) are where a lost or doubled particle would
+    show."""
     from hrsph_ref.interpolation import _FNS
 
-    n = 14 if dim == 2 else 7
+    n = 7
     h = 1.0 / n
     x = scattered(dim, n, h, 1.5)
     q = rng.normal(size=(dim + 1, n**dim))
@@ -127,11 +129,11 @@ def test_parallel_kernels_split_the_particles_and_agree_with_numpy(dim, kernel, 
     np.testing.assert_allclose(out, m2p_numpy(x, f, h, kernel), rtol=0, atol=1e-13)
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                    reason="one core: the parallel path is the serial one")
 def test_dispatch_uses_the_threads_above_the_threshold():
     """Above PARALLEL_MIN_PARTICLES the public p2m/m2p take the parallel path with every
     thread numba has; the result equals the serial one to round-off."""
-    import numba
-
     from hrsph_ref import interpolation as it
 
     n = 48
@@ -143,10 +145,10 @@ def test_dispatch_uses_the_threads_above_the_threshold():
     old = it.PARALLEL_MIN_PARTICLES
     try:
         it.PARALLEL_MIN_PARTICLES = 1000
-        assert it._threads(x.shape[1]) == numba.get_num_threads()
+        assert it.kernel_threads(x.shape[1]) == numba.get_num_threads()
         a, b = p2m_numba(x, q, (n, n), h), m2p_numba(x, f, h)
         it.PARALLEL_MIN_PARTICLES = 10**9
-        assert it._threads(x.shape[1]) == 1
+        assert it.kernel_threads(x.shape[1]) == 1
         np.testing.assert_allclose(a, p2m_numba(x, q, (n, n), h), rtol=0, atol=1e-13)
         np.testing.assert_allclose(b, m2p_numba(x, f, h), rtol=0, atol=1e-13)
     finally:

@@ -38,14 +38,14 @@ def test_pipe_24_heaviside_against_hagen_poiseuille(tmp_path):
 
 def test_pipe_mask_from_the_stl_is_the_circle():
     """The 3-D mask of the pipe on 32^3 nodes: the signed distance is R - r (the 64-sided
-    polygon of equal area is within 2e-4 of the circle away from its vertices), positive in
-    the fluid; the Heaviside mask's fluid fraction is the area of the nodes' circle."""
+    polygon of equal area is within 3e-4 of the circle: measured 2.8e-4, at its vertices),
+    positive in the fluid; the Heaviside mask's fluid fraction is the circle's area."""
     n = 32
     nodes = node_positions((n, n, n), 1.0 / n)
     chi, sd = g.solid_mask_3d(pipe.pipe_triangles(), nodes, 1.0 / n, "heaviside",
                               name="pipe", solid="outside")
     r = np.hypot(nodes[0] - 0.5, nodes[1] - 0.5)
-    np.testing.assert_allclose(sd, pipe.RADIUS - r, atol=2e-3)
+    np.testing.assert_allclose(sd, pipe.RADIUS - r, atol=3e-4)
     assert np.all(chi[r < pipe.RADIUS - 2e-3] == 0.0) and np.all(chi[r > pipe.RADIUS + 2e-3] == 1)
     fluid_fraction = 1.0 - chi.mean()
     assert fluid_fraction == pytest.approx(math.pi * pipe.RADIUS**2, rel=0.03)

@@ -10,8 +10,9 @@ import scipy.fft
 from hrsph_ref import threads
 from hrsph_ref.__main__ import main
 
-# 2 threads where the machine has them (CI: 2 cores); with one core the comparison is 1 vs 1
-TWO = min(2, threads.available())
+# the comparisons need 2 threads (CI: 2 cores); with one core they would compare 1 with 1
+TWO = 2
+needs_two = pytest.mark.skipif(threads.available() < 2, reason="one core: nothing to compare")
 
 
 def test_use_threads_sets_numba_and_fft_and_restores():
@@ -41,6 +42,7 @@ def _energy(path):
     return np.genfromtxt(path / "energy.csv", delimiter=",", names=True)
 
 
+@needs_two
 def test_hrsph_and_reference_agree_across_thread_counts(tmp_path):
     """3-D Taylor-Green 32^3 (32 768 particles: above the parallel threshold) for 20 steps,
     and its spectral reference: the energy histories with 1 and TWO threads agree to 1e-12
