@@ -143,6 +143,30 @@ def _fmt(v, f="{:.4g}") -> str:
     return "" if v is None else (f.format(v) if isinstance(v, int | float) else str(v))
 
 
+def _cylinder_profile_convergence(out_dir: Path, cyl: dict) -> list[str]:
+    """Max difference of the u profiles along x = L/2 and x = L of each grid from the finest
+    (same alpha), at the coarse grid's nodes (every node of a grid is one of a finer
+    multiple's)."""
+    out = []
+    for alpha in sorted({v["parameters"]["case"]["alpha"] for v in cyl.values()}, reverse=True):
+        runs = sorted(((v["parameters"]["case"]["n"], k) for k, v in cyl.items()
+                       if v["parameters"]["case"]["alpha"] == alpha))
+        nf, kf = runs[-1]
+        fine = np.genfromtxt(out_dir / "hrsph_penal_runs" / kf / "profiles.csv", delimiter=",",
+                             names=True)
+        for n, k in runs[:-1]:
+            if nf % n:
+                continue
+            a = np.genfromtxt(out_dir / "hrsph_penal_runs" / k / "profiles.csv", delimiter=",",
+                              names=True)
+            diffs = [float(np.abs(fine[c][:: nf // n] - a[c]).max() / np.abs(fine[c]).max())
+                     for c in ("u_x_half", "u_x_L")]
+            out.append(f"alpha {alpha:g}: the u profiles at {n}^2 differ from {nf}^2 by at most "
+                       f"{100 * diffs[0]:.2f} % (x = L/2) and {100 * diffs[1]:.2f} % (x = L) "
+                       "of their maxima.")
+    return out + [""] if out else []
+
+
 def report(out_dir: Path) -> None:
     import matplotlib
 
@@ -224,6 +248,7 @@ def report(out_dir: Path) -> None:
                          f"{_fmt(v.get('effective_radius_shift_cells'), '{:.2f}')} | "
                          f"{v['steps']} | {v['wall_seconds']:.1f} |")
         lines.append("")
+    lines += _cylinder_profile_convergence(out_dir, cyl)
     cav = {k: v for k, v in res.items() if str(v.get("section")).startswith("cavity")}
     if cav:
         lines += ["## Lid-driven cavity against Ghia, Ghia & Shin (1982)", "",
