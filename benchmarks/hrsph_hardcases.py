@@ -269,10 +269,16 @@ def tg3d(only: set[str] | None) -> None:
         shutil.copy(RUNS / label / "energy.png", RESULTS / f"hrsph_hard_{label}.png")
         _store("tg3d", rows)
         _report()
-        _tg3d_figure([r["label"] for r in rows if r["n"] >= 64])
-        if refs and any(r["solver"] == "sph" for r in rows):
-            _tg3d_laminar_figure([r["label"] for r in rows if r["solver"] == "sph"
-                                  and r["status"] == "completed"], refs[max(refs)])
+        # the figures show every stored row whose run directory is here, not only this
+        # invocation's (a run of one new row must not drop the others from them)
+        stored = [r for r in json.loads((RESULTS / "hrsph_hard_tg3d.json").read_text())
+                  if (RUNS / r["label"] / "energy.csv").exists()]
+        _tg3d_figure([r["label"] for r in stored if r["n"] >= 64])
+        best = max((r for r in stored if r["solver"] == "spectral"
+                    and r["status"] == "completed"), key=lambda r: r["n"], default=None)
+        if best is not None:
+            _tg3d_laminar_figure([r["label"] for r in stored if r["solver"] == "sph"
+                                  and r["status"] == "completed"], best["label"])
 
 
 def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
