@@ -65,6 +65,10 @@ def _run(label: str, case_name: str, cp: dict, kind: str, np_: dict | None = Non
         s = run_reference(case, cpo, nump, out, progress=False, resume=resume)
     print(f"[{label}] {s['status']} in {time.perf_counter() - t0:.0f} s "
           f"{s.get('verdict', '')}", flush=True)
+    if s["status"] == "interrupted":
+        # not a result: no row for it; the checkpoint stays and the same command resumes
+        sys.exit(f"[{label}] interrupted at t = {s.get('t', float('nan')):.4g}; "
+                 "run the same command to resume")
     return s
 
 

@@ -133,36 +133,47 @@ def _p2m_2d(x, q, out, inv_h, kid, sup, lo, hi):
                     out[k, i, iy[b]] += wa * wy[b]
 
 
-# The 3-D scatter writes a node-major mesh, out[i, j, k, field]: the fields of a node side by
-# side make it about 1.4 times faster than field-major out[field, i, j, k] (in 2-D, with its
-# short stencil, field-major plus no transpose is faster: 14 against 18 ms at 400^2).
+# The 3-D scatter writes a padded node-major mesh, mesh[i, j, k, field], with PAD ghost
+# layers at the high end of every axis: a stencil's first node is wrapped into the box and the
+# stencil then never wraps, so each of its (i, j) rows is sup * nq contiguous numbers that
+# LLVM vectorises. With nq a compile-time constant (the specialised entry points) this is
+# 1.2-1.4 times faster than wrapped per-node indices (96^3 and 128^3). _fold_3d adds the
+# ghosts back. (The gather gained nothing from the same layout: it stays field-major.)
+PAD = 3
+
+
 @numba.njit(cache=True, inline="always")
-def _p2m_3d(x, q, out, inv_h, kid, sup, lo, hi):
-    nq = q.shape[0]
-    nx, ny, nz = out.shape[0], out.shape[1], out.shape[2]
+def _first_node(xi: float, kid: int, n: int, w: np.ndarray) -> int:
+    base = _weights(xi, kid, w)
+    if base < 0 or base >= n:
+        base = base % n
+    return base
+
+
+@numba.njit(cache=True, inline="always")
+def _p2m_3d(x, q, out, inv_h, kid, sup, nq, lo, hi):
+    """Scatter particles lo..hi into the padded node-major mesh out (n+PAD, ..., nq)."""
+    nx, ny, nz = out.shape[0] - PAD, out.shape[1] - PAD, out.shape[2] - PAD
+    flat = out.reshape(-1)
+    sy, sz = ny + PAD, (nz + PAD) * nq
+    row_len = sup * nq
     wx = np.empty(4)
     wy = np.empty(4)
     wz = np.empty(4)
-    ix = np.empty(4, dtype=np.int64)
-    iy = np.empty(4, dtype=np.int64)
-    iz = np.empty(4, dtype=np.int64)
-    qp = np.empty(nq)
+    wq = np.empty(row_len)  # w_z[c] q_k[p], in the row's order
     for p in range(lo, hi):
-        _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
-        _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
-        _stencil_axis(x[2, p] * inv_h, kid, sup, nz, wz, iz)
-        for k in range(nq):
-            qp[k] = q[k, p]
+        bx = _first_node(x[0, p] * inv_h, kid, nx, wx)
+        by = _first_node(x[1, p] * inv_h, kid, ny, wy)
+        bz = _first_node(x[2, p] * inv_h, kid, nz, wz)
+        for c in range(sup):
+            for k in range(nq):
+                wq[c * nq + k] = wz[c] * q[k, p]
         for a in range(sup):
-            i = ix[a]
             for b in range(sup):
-                j = iy[b]
                 wab = wx[a] * wy[b]
-                for c in range(sup):
-                    w = wab * wz[c]
-                    cell = out[i, j, iz[c]]
-                    for k in range(nq):
-                        cell[k] += w * qp[k]
+                off = ((bx + a) * sy + by + b) * sz + bz * nq
+                for s in range(row_len):
+                    flat[off + s] += wab * wq[s]
 
 
 @numba.njit(cache=True, inline="always")
@@ -214,6 +225,28 @@ def _m2p_3d(x, f, out, inv_h, kid, sup, lo, hi):
             out[k, p] = acc
 
 
+@numba.njit(cache=True, parallel=True)
+def _fold_3d(priv, out):
+    """out[field, i, j, k] = the sum over threads and over the ghosts that are node (i, j, k)
+    of the private padded meshes priv (nt, n+PAD, ..., nq). Parallel over output planes."""
+    nt = priv.shape[0]
+    nq, nx, ny, nz = out.shape
+    for i0 in numba.prange(nx):
+        i = np.int64(i0)  # (prange's index is unsigned: mixed with int64 it becomes float)
+        for src in (i, i + nx):
+            if src >= nx + PAD:
+                continue
+            for j in range(ny + PAD):
+                jj = j if j < ny else j - ny
+                for k in range(nz + PAD):
+                    kk = k if k < nz else k - nz
+                    for c in range(nq):
+                        acc = 0.0
+                        for t in range(nt):
+                            acc += priv[t, src, j, k, c]
+                        out[c, i, jj, kk] += acc
+
+
 # Specialised entry points: with the kernel and its support known at compile time, LLVM
 # unrolls the stencil loops, which makes the scatter about 1.6 times faster.
 @numba.njit(cache=True)
@@ -228,12 +261,19 @@ def _p2m_2d_l2(x, q, out, inv_h):
 
 @numba.njit(cache=True)
 def _p2m_3d_m4(x, q, out, inv_h):
-    _p2m_3d(x, q, out, inv_h, 0, 4, 0, x.shape[1])
+    # nq = 4 (mass and impulse) is the hot path: a constant lets LLVM unroll the rows
+    if q.shape[0] == 4:
+        _p2m_3d(x, q, out, inv_h, 0, 4, 4, 0, x.shape[1])
+    else:
+        _p2m_3d(x, q, out, inv_h, 0, 4, q.shape[0], 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_l2(x, q, out, inv_h):
-    _p2m_3d(x, q, out, inv_h, 1, 3, 0, x.shape[1])
+    if q.shape[0] == 4:
+        _p2m_3d(x, q, out, inv_h, 1, 3, 4, 0, x.shape[1])
+    else:
+        _p2m_3d(x, q, out, inv_h, 1, 3, q.shape[0], 0, x.shape[1])
 
 
 @numba.njit(cache=True)
@@ -274,16 +314,22 @@ def _p2m_2d_l2_par(x, q, priv, inv_h):
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_m4_par(x, q, priv, inv_h):
-    nt, n = priv.shape[0], x.shape[1]
+    nt, n, nq = priv.shape[0], x.shape[1], q.shape[0]
     for t in numba.prange(nt):
-        _p2m_3d(x, q, priv[t], inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+        if nq == 4:
+            _p2m_3d(x, q, priv[t], inv_h, 0, 4, 4, t * n // nt, (t + 1) * n // nt)
+        else:
+            _p2m_3d(x, q, priv[t], inv_h, 0, 4, nq, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_l2_par(x, q, priv, inv_h):
-    nt, n = priv.shape[0], x.shape[1]
+    nt, n, nq = priv.shape[0], x.shape[1], q.shape[0]
     for t in numba.prange(nt):
-        _p2m_3d(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+        if nq == 4:
+            _p2m_3d(x, q, priv[t], inv_h, 1, 3, 4, t * n // nt, (t + 1) * n // nt)
+        else:
+            _p2m_3d(x, q, priv[t], inv_h, 1, 3, nq, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -334,18 +380,23 @@ def p2m_numba(x: Array, q: Array, shape: tuple[int, ...], h: float, kernel: str 
     if fns is None:
         return p2m_numpy(x, q, shape, h, kernel)  # 1-D and 4-D are for tests only
     nt = kernel_threads(x.shape[1])
-    mesh = (*shape, q.shape[0]) if len(shape) == 3 else (q.shape[0], *shape)
+    if len(shape) == 3:
+        # memory nt x mesh: fine on a few cores, a limit on many
+        priv = np.zeros((nt, *(n + PAD for n in shape), q.shape[0]))
+        if nt == 1:
+            fns[0](x, q, priv[0], 1.0 / h)
+        else:
+            fns[1](x, q, priv, 1.0 / h)
+        out = np.zeros((q.shape[0], *shape))
+        _fold_3d(priv, out)
+        return out
     if nt == 1:
-        out = np.zeros(mesh)
+        out = np.zeros((q.shape[0], *shape))
         fns[0](x, q, out, 1.0 / h)
-    else:
-        # memory nt x mesh, and the sum is serial: fine on a few cores, a limit on many
-        priv = np.zeros((nt, *mesh))
-        fns[1](x, q, priv, 1.0 / h)
-        out = priv.sum(axis=0)
-    if len(shape) == 3:  # to field-major, as everything else
-        out = np.ascontiguousarray(np.moveaxis(out, -1, 0))
-    return out
+        return out
+    priv = np.zeros((nt, q.shape[0], *shape))
+    fns[1](x, q, priv, 1.0 / h)
+    return priv.sum(axis=0)
 
 
 def m2p_numba(x: Array, f: Array, h: float, kernel: str = "m4") -> Array:

@@ -87,16 +87,20 @@ def test_remeshing_conserves_mass_and_momentum():
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("kernel", ["m4", "lambda2"])
-def test_numba_hot_path_agrees_with_numpy_reference(dim, kernel):
+@pytest.mark.parametrize("nq", [1, 4, 5])
+def test_numba_hot_path_agrees_with_numpy_reference(dim, kernel, nq):
+    """nq = 4 fields (mass and impulse) is the 3-D scatter's compiled-in hot path; other
+    counts take its generic branch."""
     n = 16 if dim == 2 else 8
     h = 1.0 / n
     x = scattered(dim, n, h, 1.5)
     x[:, :5] += 7.0  # far outside the box: the wrap must still be right
-    q = rng.normal(size=(dim + 1, n**dim))
+    x[:, 5:9] -= 5.0
+    q = rng.normal(size=(nq, n**dim))
     a = p2m_numba(x, q, (n,) * dim, h, kernel)
     b = p2m_numpy(x, q, (n,) * dim, h, kernel)
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-13)
-    f = rng.normal(size=(dim, *(n,) * dim))
+    f = rng.normal(size=(nq, *(n,) * dim))
     np.testing.assert_allclose(m2p_numba(x, f, h, kernel), m2p_numpy(x, f, h, kernel),
                                rtol=0, atol=1e-13)
 
@@ -109,19 +113,22 @@ def test_parallel_kernels_split_the_particles_and_agree_with_numpy(dim, kernel, 
     tested whatever the machine's thread count), against the NumPy reference; the ranges'
     ends (N = 7^2 or 7^3, odd: unequal ranges) are where a lost or doubled particle would
     show."""
-    from hrsph_ref.interpolation import _FNS
+    from hrsph_ref.interpolation import _FNS, PAD, _fold_3d
 
     n = 7
     h = 1.0 / n
     x = scattered(dim, n, h, 1.5)
     q = rng.normal(size=(dim + 1, n**dim))
-    # 3-D meshes are node-major (fields last), 2-D field-major
-    mesh = (*(n,) * dim, dim + 1) if dim == 3 else (dim + 1, *(n,) * dim)
+    # 3-D meshes are padded node-major (fields last), 2-D field-major
+    mesh = (*(n + PAD,) * dim, dim + 1) if dim == 3 else (dim + 1, *(n,) * dim)
     priv = np.zeros((nt, *mesh))
     _FNS[("p2m", dim, kernel)][1](x, q, priv, 1.0 / h)
     assert np.abs(priv).sum(axis=tuple(range(1, priv.ndim))).min() > 0  # every thread worked
-    got = priv.sum(axis=0)
-    got = np.moveaxis(got, -1, 0) if dim == 3 else got
+    if dim == 3:
+        got = np.zeros((dim + 1, *(n,) * dim))
+        _fold_3d(priv, got)
+    else:
+        got = priv.sum(axis=0)
     np.testing.assert_allclose(got, p2m_numpy(x, q, (n,) * dim, h, kernel), rtol=0, atol=1e-13)
     f = rng.normal(size=(dim, *(n,) * dim))
     out = np.full((dim, n**dim), np.nan)
