@@ -124,8 +124,9 @@ def _report() -> None:
         "tg3d": ("3-D Taylor-Green, Re = 1600, to t = 20. Errors relative to the spectral "
                  "reference at the finest resolution run: max over t of |E - E_ref| / E_ref(0) "
                  "and of |eps - eps_ref| / max eps_ref.",
-                 ["label", "solver", "n", "remesh_every", "filter", "ma", "status", "steps",
-                  "wall_s", "threads", "eps_ratio_t2", "E_k_end", "eps_peak", "eps_peak_t",
+                 ["label", "solver", "n", "remesh_every", "filter", "ma", "acoustic_cfl",
+                  "status", "steps", "wall_s", "threads", "eps_ratio_t1", "eps_ratio_t2",
+                  "E_k_end", "eps_peak", "eps_peak_t",
                   "Z_peak", "Z_peak_t", "E_err_max", "E_err_end", "eps_err_max",
                   "mu_eff_ratio_peak", "verdict"]),
         "isotropic": ("Isotropic turbulence, 64^3 unless stated, from a random solenoidal "
@@ -242,8 +243,18 @@ TG_RUNS = [
     ("tg3d_sph_32_f025", "sph", {"n": 32}, {"filter": 0.25}),
     ("tg3d_sph_32_f0", "sph", {"n": 32}, {"filter": 0.0}),
     ("tg3d_sph_32_ma005", "sph", {"n": 32, "ma": 0.05}, {}),
+    # Session 7: is the excess per step (remeshing, filter) or per unit time (the mesh
+    # operators)? Half and a quarter of the time step at Ma 0.1 (twice and four times the
+    # remeshings), with and without the filter; a tenth of the filter; the Lambda_2 kernel in
+    # the stages.
+    ("tg3d_sph_32_a04", "sph", {"n": 32}, {"acoustic_cfl": 0.4}),
+    ("tg3d_sph_32_f0_a04", "sph", {"n": 32}, {"filter": 0.0, "acoustic_cfl": 0.4}),
+    ("tg3d_sph_32_f0_a02", "sph", {"n": 32}, {"filter": 0.0, "acoustic_cfl": 0.2}),
+    ("tg3d_sph_32_f01", "sph", {"n": 32}, {"filter": 0.1}),
+    ("tg3d_sph_32_l2", "sph", {"n": 32}, {"kernel": "lambda2"}),
 ]
 LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
+EARLY_T = 1.0  # reached by the unfiltered runs too (they blow up near t = 2)
 
 
 def tg3d(only: set[str] | None) -> None:
@@ -261,6 +272,8 @@ def tg3d(only: set[str] | None) -> None:
                "remesh_every": np_.get("remesh_every", 1) if kind == "sph" else None,
                "filter": np_.get("filter", SolverParams().filter) if kind == "sph" else None,
                "ma": cp.get("ma", 0.1) if kind == "sph" else None,
+               "acoustic_cfl": np_.get("acoustic_cfl", SolverParams().acoustic_cfl)
+               if kind == "sph" else None,
                "status": s["status"], "steps": s["steps"], "wall_s": s["wall_seconds"],
                "threads": s.get("threads", 1), "E_k_end": s["E_k_end"],
                "eps_peak": s["dissipation_peak"],
@@ -281,8 +294,8 @@ def tg3d(only: set[str] | None) -> None:
         best = max((r for r in stored if r["solver"] == "spectral"
                     and r["status"] == "completed"), key=lambda r: r["n"], default=None)
         if best is not None:
-            _tg3d_laminar_figure([r["label"] for r in stored if r["solver"] == "sph"
-                                  and r["status"] == "completed"], best["label"])
+            _tg3d_laminar_figure([r for r in stored if r["solver"] == "sph"
+                                  and r["remesh_every"] == 1], best["label"])
 
 
 def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
@@ -300,6 +313,9 @@ def _tg3d_errors(rows: list[dict[str, Any]], ref_label: str) -> None:
         row["E_err_end"] = float((ei[ok][-1] - r["E_k"][ok][-1]) / r["E_k"][ok][-1])
         row["eps_err_max"] = float(np.max(np.abs(di - r["dissipation"])[ok])
                                    / np.max(r["dissipation"]))
+        if e["t"][-1] >= EARLY_T:
+            row["eps_ratio_t1"] = float(np.interp(EARLY_T, e["t"], e["dissipation"])
+                                        / np.interp(EARLY_T, r["t"], r["dissipation"]))
         if e["t"][-1] >= LAMINAR_T:
             row["eps_ratio_t2"] = float(np.interp(LAMINAR_T, e["t"], e["dissipation"])
                                         / np.interp(LAMINAR_T, r["t"], r["dissipation"]))
@@ -338,24 +354,35 @@ def _tg3d_figure(labels: list[str]) -> None:
     plt.close(fig)
 
 
-def _tg3d_laminar_figure(labels: list[str], ref_label: str) -> None:
-    """The hrSPH runs' dissipation over the reference's, against t (up to the peak)."""
+def _tg3d_laminar_figure(rows: list[dict[str, Any]], ref_label: str) -> None:
+    """The hrSPH runs' dissipation over the reference's, against t (up to the peak); a run
+    that failed is dashed, up to 0.1 before the energy first grows (its noise after that
+    hides the rest)."""
     from hrsph_ref import figures
 
     plt = figures.plt
     r = _series(ref_label)
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for label in labels:
-        e = _series(label)
-        t = e["t"][(e["t"] > 0.2) & (e["t"] <= 10.0)]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for row in rows:
+        e = _series(row["label"])
+        done = row["status"] == "completed"
+        t_max = 10.0
+        if not done:
+            rising = np.flatnonzero((e["t"] > 0.2) & (e["dissipation"] < 0.0))
+            t_max = (e["t"][rising[0]] if rising.size else e["t"][-1]) - 0.1
+        t = e["t"][(e["t"] > 0.2) & (e["t"] <= t_max)]
         ax.plot(t, np.interp(t, e["t"], e["dissipation"])
-                / np.interp(t, r["t"], r["dissipation"]), label=label)
+                / np.interp(t, r["t"], r["dissipation"]),
+                ls="-" if done else "--", lw=1.0 if row["label"].endswith("_l2") else 1.5,
+                label=f"{row['label']} (filter {row['filter']:g}, c dt/h "
+                f"{row.get('acoustic_cfl', 0.8):g}, Ma {row['ma']:g})"
+                + ("" if done else ", failed"))
     ax.axhline(1.0, color="k", lw=0.8)
     ax.axvline(LAMINAR_T, color="0.6", ls=":")
-    ax.set_ylim(0.0, 5.0)
+    ax.set_ylim(0.0, 6.0)
     ax.set_xlabel("t")
     ax.set_ylabel(f"-dE/dt over {ref_label}'s")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=6)
     ax.set_title("3-D Taylor-Green, Re = 1600: hrSPH's excess dissipation", fontsize=9)
     fig.tight_layout()
     fig.savefig(RESULTS / "hrsph_hard_tg3d_laminar.png", dpi=100)
