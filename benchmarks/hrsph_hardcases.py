@@ -252,6 +252,7 @@ TG_RUNS = [
     ("tg3d_sph_32_f0_a02", "sph", {"n": 32}, {"filter": 0.0, "acoustic_cfl": 0.2}),
     ("tg3d_sph_32_f01", "sph", {"n": 32}, {"filter": 0.1}),
     ("tg3d_sph_32_l2", "sph", {"n": 32}, {"kernel": "lambda2"}),
+    ("tg3d_sph_32_ma02", "sph", {"n": 32, "ma": 0.2}, {}),  # half the steps and remeshings
 ]
 LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
 EARLY_T = 1.0  # reached by the unfiltered runs too (they blow up near t = 2)
