@@ -258,20 +258,28 @@ def mesh_drag(u_mesh: Array, rho_mesh: Array, pen: Penalty, h: float) -> Array:
         axis=1) * h ** u_mesh.shape[0]
 
 
-def solids_on_mesh(
-    pp: PenaltyParams, phys: Physics, solids: list[tuple[Array, tuple[float, ...], str]],
-) -> tuple[Array, Array, Array]:
-    """chi, U_o and the signed distance to the nearest solid on the nodes of a 2-D case,
-    for solids given as (triangles of an extruded STL, U_o, name)."""
-    from .geometry import combine, solid_mask_2d
+Solid = tuple  # (triangles, U_o, name) or, in 3-D, (triangles, U_o, name, side)
+
+
+def solids_on_mesh(pp: PenaltyParams, phys: Physics, solids: list[Solid]
+                   ) -> tuple[Array, Array, Array]:
+    """chi, U_o and the signed distance to the nearest solid on the nodes, for solids given as
+    (triangles of an STL, U_o, name). 2-D cases take the STL's section z = 0 (periodic
+    distances); 3-D ones the closed surface, with a fourth entry ``side`` ("inside", the
+    default, or "outside": the STL is the fluid's volume, as a pipe's)."""
+    from .geometry import combine, solid_mask_2d, solid_mask_3d
     from .interpolation import node_positions
 
-    if phys.dim != 2:
-        raise ValueError(f"dim = {phys.dim}: penalised cases are 2-D (the STL's section z = 0)")
+    if phys.dim not in (2, 3):
+        raise ValueError(f"dim = {phys.dim}: penalised cases are 2-D or 3-D")
     nodes = node_positions(phys.shape, phys.h)
     chis, vels, sds = [], [], []
-    for tri, u_o, name in solids:
-        chi, sd = solid_mask_2d(tri, nodes, phys.length, phys.h, pp.mask, pp.band, name)
+    for tri, u_o, name, *side in solids:
+        if phys.dim == 2:
+            chi, sd = solid_mask_2d(tri, nodes, phys.length, phys.h, pp.mask, pp.band, name)
+        else:
+            chi, sd = solid_mask_3d(tri, nodes, phys.h, pp.mask, pp.band, name,
+                                    solid=side[0] if side else "inside")
         chis.append(chi.reshape(phys.shape))
         sds.append(sd.reshape(phys.shape))
         vels.append(u_o)
@@ -284,7 +292,7 @@ _SOLIDS: dict[tuple, tuple[Array, Array, Array]] = {}
 
 def cached_solids(
     key: tuple, pp: PenaltyParams, phys: Physics,
-    solids: Callable[[], list[tuple[Array, tuple[float, ...], str]]],
+    solids: Callable[[], list[Solid]],
 ) -> tuple[Array, Array, Array]:
     """solids_on_mesh once per (case key, mesh, mask): the signed distance is the costly part,
     and a case's penalty, initial state and diagnostics all ask for it."""

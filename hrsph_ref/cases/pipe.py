@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import output
-from ..geometry import cylinder_triangles, solid_mask_3d, write_stl
+from ..geometry import cylinder_triangles, write_stl
 from ..interpolation import node_positions
 from ..params import Physics, check_ma, check_n, check_positive, check_re
-from ..penalisation import Penalty, PenaltyParams
+from ..penalisation import Penalty, PenaltyParams, cached_solids
 from .base import Case, Snapshot
 from .poiseuille import STARTS, late_mean
 
@@ -82,18 +82,11 @@ def pipe_triangles() -> Array:
     return cylinder_triangles(AXIS, RADIUS, SIDES, z0=-1.0, z1=2.0)
 
 
-_MASKS: dict[tuple, tuple[Array, Array]] = {}
-
-
 def _mask(p: Params, phys: Physics) -> tuple[Array, Array]:
     """(chi, signed distance, + in the fluid) on the nodes, once per mesh and mask."""
-    key = (phys.n, p.mask, p.band)
-    if key not in _MASKS:
-        nodes = node_positions(phys.shape, phys.h)
-        chi, sd = solid_mask_3d(pipe_triangles(), nodes, phys.h, p.mask, p.band, "pipe",
-                                solid="outside")
-        _MASKS[key] = (chi.reshape(phys.shape), sd.reshape(phys.shape))
-    return _MASKS[key]
+    chi, _, sd = cached_solids(("pipe",), p, phys,
+                               lambda: [(pipe_triangles(), (0.0, 0.0, 0.0), "pipe", "outside")])
+    return chi, sd
 
 
 def radius_of_nodes(phys: Physics) -> Array:

@@ -133,3 +133,23 @@ def test_refused_penalty_parameters():
             pz.PenaltyParams(**kw)
     with pytest.raises(ValueError, match="eta"):
         pz.Penalty(np.zeros((4, 4)), np.zeros((2, 4, 4)), eta=0.0)
+
+
+def test_solids_on_mesh_3d_takes_the_side_of_the_surface():
+    """A 3-D solid is the STL's inside by default and its outside on request: the two
+    Heaviside masks add up to 1 on every node, and the inside one covers the nodes within the
+    radius (a cylinder along z through the whole box)."""
+    from hrsph_ref.geometry import cylinder_triangles
+
+    phys = Physics(dim=3, n=16, length=1.0, re=1.0, ma=0.1)
+    tri = cylinder_triangles((0.5, 0.5), 0.3, 128, z0=-1.0, z1=2.0)
+    pp = pz.PenaltyParams()
+    inside, _, sd_in = pz.solids_on_mesh(pp, phys, [(tri, (0.0, 0.0, 0.0), "rod")])
+    outside, _, sd_out = pz.solids_on_mesh(pp, phys, [(tri, (0.0, 0.0, 0.0), "pipe", "outside")])
+    np.testing.assert_array_equal(inside + outside, 1.0)
+    np.testing.assert_allclose(sd_in, -sd_out, atol=0)
+    x = node_positions(phys.shape, phys.h).reshape(3, *phys.shape)
+    r = np.hypot(x[0] - 0.5, x[1] - 0.5)
+    # away from the facets' chord error (0.3 (1 - cos(pi / 128)) < 1e-4), inside means r < R
+    far = np.abs(r - 0.3) > 1e-3
+    np.testing.assert_array_equal(inside[far], (r < 0.3)[far].astype(float))
