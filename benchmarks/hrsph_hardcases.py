@@ -48,7 +48,7 @@ def _run(label: str, case_name: str, cp: dict, kind: str, np_: dict | None = Non
     old = out / "summary.json"
     if old.exists():
         s = json.loads(old.read_text())
-        if s["parameters"] == json.loads(json.dumps(want)) and s["status"] != "interrupted":
+        if output.same_parameters(s["parameters"], want) and s["status"] != "interrupted":
             print(f"[{label}] reused ({s['status']})", flush=True)
             return s
     # A run killed part-way (the end of a session) left a checkpoint but no summary: if it

@@ -76,8 +76,34 @@ def m2p_numpy(x: Array, f: Array, h: float, kernel: str = "m4") -> Array:
 
 
 @numba.njit(cache=True, inline="always")
+def _m6_inner(s: float) -> float:
+    return -(s - 1.0) * ((((25.0 * s - 38.0) * s - 3.0) * s + 12.0) * s + 12.0) / 12.0
+
+
+@numba.njit(cache=True, inline="always")
+def _m6_middle(s: float) -> float:
+    return (s - 1.0) * (s - 2.0) * (((25.0 * s - 114.0) * s + 153.0) * s - 48.0) / 24.0
+
+
+@numba.njit(cache=True, inline="always")
+def _m6_outer(s: float) -> float:
+    return -(s - 2.0) * (s - 3.0) ** 3 * (5.0 * s - 8.0) / 24.0
+
+
+@numba.njit(cache=True, inline="always")
 def _weights(xi: float, kid: int, w: np.ndarray) -> int:
-    """Fill w with the stencil weights of position xi (units of h); return the first node."""
+    """Fill w with the stencil weights of position xi (units of h); return the first node.
+    kid: 0 M'4, 1 Lambda_2, 2 M'6 (the closed forms of kernels.stencil)."""
+    if kid == 2:
+        fl = np.floor(xi)
+        f = xi - fl
+        w[0] = _m6_outer(f + 2.0)
+        w[1] = _m6_middle(f + 1.0)
+        w[2] = _m6_inner(f)
+        w[3] = _m6_inner(1.0 - f)
+        w[4] = _m6_middle(2.0 - f)
+        w[5] = _m6_outer(3.0 - f)
+        return int(fl) - 2
     if kid == 0:
         fl = np.floor(xi)
         f = xi - fl
@@ -118,10 +144,10 @@ def _stencil_axis(xi: float, kid: int, sup: int, n: int, w: np.ndarray, idx: np.
 def _p2m_2d(x, q, out, inv_h, kid, sup, lo, hi):
     nq = q.shape[0]
     nx, ny = out.shape[1], out.shape[2]
-    wx = np.empty(4)
-    wy = np.empty(4)
-    ix = np.empty(4, dtype=np.int64)
-    iy = np.empty(4, dtype=np.int64)
+    wx = np.empty(6)
+    wy = np.empty(6)
+    ix = np.empty(6, dtype=np.int64)
+    iy = np.empty(6, dtype=np.int64)
     for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
@@ -139,7 +165,7 @@ def _p2m_2d(x, q, out, inv_h, kid, sup, lo, hi):
 # LLVM vectorises. With nq a compile-time constant (the specialised entry points) this is
 # 1.2-1.4 times faster than wrapped per-node indices (96^3 and 128^3). _fold_3d adds the
 # ghosts back. (The gather gained nothing from the same layout: it stays field-major.)
-PAD = 3
+PAD = 5  # the widest stencil's (M'6) nodes beyond the first
 
 
 @numba.njit(cache=True, inline="always")
@@ -157,9 +183,9 @@ def _p2m_3d(x, q, out, inv_h, kid, sup, nq, lo, hi):
     flat = out.reshape(-1)
     sy, sz = ny + PAD, (nz + PAD) * nq
     row_len = sup * nq
-    wx = np.empty(4)
-    wy = np.empty(4)
-    wz = np.empty(4)
+    wx = np.empty(6)
+    wy = np.empty(6)
+    wz = np.empty(6)
     wq = np.empty(row_len)  # w_z[c] q_k[p], in the row's order
     for p in range(lo, hi):
         bx = _first_node(x[0, p] * inv_h, kid, nx, wx)
@@ -180,10 +206,10 @@ def _p2m_3d(x, q, out, inv_h, kid, sup, nq, lo, hi):
 def _m2p_2d(x, f, out, inv_h, kid, sup, lo, hi):
     nf = f.shape[0]
     nx, ny = f.shape[1], f.shape[2]
-    wx = np.empty(4)
-    wy = np.empty(4)
-    ix = np.empty(4, dtype=np.int64)
-    iy = np.empty(4, dtype=np.int64)
+    wx = np.empty(6)
+    wy = np.empty(6)
+    ix = np.empty(6, dtype=np.int64)
+    iy = np.empty(6, dtype=np.int64)
     for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
@@ -202,12 +228,12 @@ def _m2p_2d(x, f, out, inv_h, kid, sup, lo, hi):
 def _m2p_3d(x, f, out, inv_h, kid, sup, lo, hi):
     nf = f.shape[0]
     nx, ny, nz = f.shape[1], f.shape[2], f.shape[3]
-    wx = np.empty(4)
-    wy = np.empty(4)
-    wz = np.empty(4)
-    ix = np.empty(4, dtype=np.int64)
-    iy = np.empty(4, dtype=np.int64)
-    iz = np.empty(4, dtype=np.int64)
+    wx = np.empty(6)
+    wy = np.empty(6)
+    wz = np.empty(6)
+    ix = np.empty(6, dtype=np.int64)
+    iy = np.empty(6, dtype=np.int64)
+    iz = np.empty(6, dtype=np.int64)
     for p in range(lo, hi):
         _stencil_axis(x[0, p] * inv_h, kid, sup, nx, wx, ix)
         _stencil_axis(x[1, p] * inv_h, kid, sup, ny, wy, iy)
@@ -260,6 +286,11 @@ def _p2m_2d_l2(x, q, out, inv_h):
 
 
 @numba.njit(cache=True)
+def _p2m_2d_m6(x, q, out, inv_h):
+    _p2m_2d(x, q, out, inv_h, 2, 6, 0, x.shape[1])
+
+
+@numba.njit(cache=True)
 def _p2m_3d_m4(x, q, out, inv_h):
     # nq = 4 (mass and impulse) is the hot path: a constant lets LLVM unroll the rows
     if q.shape[0] == 4:
@@ -277,6 +308,14 @@ def _p2m_3d_l2(x, q, out, inv_h):
 
 
 @numba.njit(cache=True)
+def _p2m_3d_m6(x, q, out, inv_h):
+    if q.shape[0] == 4:
+        _p2m_3d(x, q, out, inv_h, 2, 6, 4, 0, x.shape[1])
+    else:
+        _p2m_3d(x, q, out, inv_h, 2, 6, q.shape[0], 0, x.shape[1])
+
+
+@numba.njit(cache=True)
 def _m2p_2d_m4(x, f, out, inv_h):
     _m2p_2d(x, f, out, inv_h, 0, 4, 0, x.shape[1])
 
@@ -287,6 +326,11 @@ def _m2p_2d_l2(x, f, out, inv_h):
 
 
 @numba.njit(cache=True)
+def _m2p_2d_m6(x, f, out, inv_h):
+    _m2p_2d(x, f, out, inv_h, 2, 6, 0, x.shape[1])
+
+
+@numba.njit(cache=True)
 def _m2p_3d_m4(x, f, out, inv_h):
     _m2p_3d(x, f, out, inv_h, 0, 4, 0, x.shape[1])
 
@@ -294,6 +338,11 @@ def _m2p_3d_m4(x, f, out, inv_h):
 @numba.njit(cache=True)
 def _m2p_3d_l2(x, f, out, inv_h):
     _m2p_3d(x, f, out, inv_h, 1, 3, 0, x.shape[1])
+
+
+@numba.njit(cache=True)
+def _m2p_3d_m6(x, f, out, inv_h):
+    _m2p_3d(x, f, out, inv_h, 2, 6, 0, x.shape[1])
 
 
 # Parallel entry points: one contiguous range of particles per thread. The scatter writes into
@@ -310,6 +359,13 @@ def _p2m_2d_l2_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
         _p2m_2d(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _p2m_2d_m6_par(x, q, priv, inv_h):
+    nt, n = priv.shape[0], x.shape[1]
+    for t in numba.prange(nt):
+        _p2m_2d(x, q, priv[t], inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -333,6 +389,16 @@ def _p2m_3d_l2_par(x, q, priv, inv_h):
 
 
 @numba.njit(cache=True, parallel=True)
+def _p2m_3d_m6_par(x, q, priv, inv_h):
+    nt, n, nq = priv.shape[0], x.shape[1], q.shape[0]
+    for t in numba.prange(nt):
+        if nq == 4:
+            _p2m_3d(x, q, priv[t], inv_h, 2, 6, 4, t * n // nt, (t + 1) * n // nt)
+        else:
+            _p2m_3d(x, q, priv[t], inv_h, 2, 6, nq, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
 def _m2p_2d_m4_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
@@ -344,6 +410,13 @@ def _m2p_2d_l2_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
         _m2p_2d(x, f, out, inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _m2p_2d_m6_par(x, f, out, inv_h, nt):
+    n = x.shape[1]
+    for t in numba.prange(nt):
+        _m2p_2d(x, f, out, inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -360,7 +433,14 @@ def _m2p_3d_l2_par(x, f, out, inv_h, nt):
         _m2p_3d(x, f, out, inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
 
 
-_KNAME = {"m4": "m4", "lambda2": "l2"}
+@numba.njit(cache=True, parallel=True)
+def _m2p_3d_m6_par(x, f, out, inv_h, nt):
+    n = x.shape[1]
+    for t in numba.prange(nt):
+        _m2p_3d(x, f, out, inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
+
+
+_KNAME = {"m4": "m4", "lambda2": "l2", "m6": "m6"}
 _FNS = {(op, d, k): (globals()[f"_{op}_{d}d_{kn}"], globals()[f"_{op}_{d}d_{kn}_par"])
         for op in ("p2m", "m2p") for d in (2, 3) for k, kn in _KNAME.items()}
 # below this many particles the threads' start-up and the private meshes cost more than
@@ -449,16 +529,17 @@ def remesh(
     backend: str = "numba",
     filter_strength: float = 0.0,
     filter_order: int = 6,
+    kernel: str = "m4",
 ) -> tuple[Array, Array, Array]:
-    """New particles at every mesh node from the M'4 mass and impulse of the old ones.
+    """New particles at every mesh node from the M'4 (or M'6) mass and impulse of the old ones.
 
-    Mass and momentum are conserved exactly (M'4's zeroth and first moments). Every node gets
+    Mass and momentum are conserved exactly (the kernels' zeroth and first moments). Every node gets
     a particle: in the weakly compressible flows here the mesh mass is positive everywhere.
     ``filter_strength`` > 0 filters the remeshed mass and impulse (hrsph_ref.filters: the
     odd-even mode loses that fraction; conservative). Returns (x, m, u) of the new particles.
     """
     q = np.concatenate([m[None, :], m[None, :] * u])
-    mesh = p2m(x, q, shape, h, "m4", backend)
+    mesh = p2m(x, q, shape, h, kernel, backend)
     if filter_strength > 0.0:
         # sigma / d per axis: the mode that is odd-even along every axis loses sigma.
         mesh = high_order_filter(mesh, filter_strength / len(shape), filter_order,

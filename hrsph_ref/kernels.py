@@ -1,4 +1,4 @@
-"""Interpolation kernels of hrSPH (SPEC B.2): M'4, Lambda_2 and the one-sided wall kernels.
+"""Interpolation kernels of hrSPH (SPEC B.2): M'4, Lambda_2, M'6 and the one-sided wall kernels.
 
 All kernels are written in units of the mesh spacing: s = |x| / h. Multi-dimensional kernels
 are tensor products of these one-dimensional ones.
@@ -32,6 +32,19 @@ def lambda2(s: ArrayLike) -> NDArray[np.float64]:
     return np.where(s < 0.5, inner, np.where(s < 1.5, outer, 0.0))
 
 
+def m6(s: ArrayLike) -> NDArray[np.float64]:
+    """M'6, the six-node member of the remeshing kernels that M'4 belongs to (as used in
+    remeshed vortex methods): support |s| < 3, interpolating (1 at 0, 0 at the other nodes),
+    C^1, and it conserves the moments up to the fourth (tests/hrsph_ref/test_kernels.py
+    checks all three). Not in SPEC B.2: a remeshing option, whose transport error is of
+    higher order than M'4's."""
+    s = np.abs(np.asarray(s, dtype=float))
+    inner = -(s - 1.0) * (25.0 * s**4 - 38.0 * s**3 - 3.0 * s**2 + 12.0 * s + 12.0) / 12.0
+    middle = (s - 1.0) * (s - 2.0) * (25.0 * s**3 - 114.0 * s**2 + 153.0 * s - 48.0) / 24.0
+    outer = -(s - 2.0) * (s - 3.0) ** 3 * (5.0 * s - 8.0) / 24.0
+    return np.where(s < 1.0, inner, np.where(s < 2.0, middle, np.where(s < 3.0, outer, 0.0)))
+
+
 def wall_weights(s: ArrayLike) -> NDArray[np.float64]:
     """One-sided second-order weights on the 1st, 2nd and 3rd node from a wall.
 
@@ -57,6 +70,7 @@ class Kernel:
 KERNELS: dict[str, Kernel] = {
     "m4": Kernel("m4", support=4, order=3),
     "lambda2": Kernel("lambda2", support=3, order=3),
+    "m6": Kernel("m6", support=6, order=5),
 }
 
 
@@ -92,4 +106,10 @@ def stencil(xi: NDArray[np.float64], kernel: str) -> tuple[NDArray[np.int64], ND
         e = xi - near
         w = np.stack([0.5 * e * (e - 1.0), 1.0 - e * e, 0.5 * e * (e + 1.0)])
         return near.astype(np.int64) - 1, w
+    if kernel == "m6":
+        fl = np.floor(xi)
+        f = xi - fl
+        # distances to the six nodes fl - 2 .. fl + 3: two in each branch of m6
+        w = np.stack([m6(f + 2.0), m6(f + 1.0), m6(f), m6(1.0 - f), m6(2.0 - f), m6(3.0 - f)])
+        return fl.astype(np.int64) - 2, w
     raise ValueError(f"kernel = {kernel!r} is not known; allowed: {', '.join(KERNELS)}")

@@ -84,6 +84,29 @@ def load_checkpoint(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     return arrays, meta
 
 
+def stored_value(stored: Mapping[str, Any], group: str, key: str) -> Any:
+    """A stored run's parameter; one added to the code since takes its value of before."""
+    from .params import ADDED_LATER
+
+    values = stored.get(group, {})
+    if key in values:
+        return values[key]
+    return ADDED_LATER.get(group, {}).get(key, _MISSING)
+
+
+_MISSING = object()
+
+
+def same_parameters(stored: Mapping[str, Any], now: Mapping[str, Any]) -> bool:
+    """Whether a stored run's parameters are these (JSON-normalised; see stored_value)."""
+    now = json.loads(json.dumps(now))
+    if set(stored) != set(now):
+        return False
+    return all(set(stored[g]) <= set(now[g])
+               and all(stored_value(stored, g, k) == v for k, v in now[g].items())
+               for g in now)
+
+
 def can_resume(out: Path, parameters: Mapping[str, Any]) -> bool:
     """Whether the run directory holds an unfinished run (a checkpoint, and no summary or an
     "interrupted" one) with exactly these parameters, so that it can continue."""
@@ -92,4 +115,4 @@ def can_resume(out: Path, parameters: Mapping[str, Any]) -> bool:
         return False
     if summary.exists() and json.loads(summary.read_text()).get("status") != "interrupted":
         return False
-    return load_checkpoint(ckpt)[1].get("parameters") == json.loads(json.dumps(parameters))
+    return same_parameters(load_checkpoint(ckpt)[1].get("parameters", {}), parameters)

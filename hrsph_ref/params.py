@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from .equations import MODELS, SMAGORINSKY_CS, check_model
 from .filters import check_order
@@ -123,6 +124,13 @@ def _opt(default, help: str, **kw):
     return field(default=default, metadata={"help": help, **kw})
 
 
+# Parameters added after runs were stored, with the value those runs had: a stored run that
+# lacks one matches only this value (so a checkpoint or summary of before stays usable).
+ADDED_LATER: dict[str, dict[str, Any]] = {"solver": {"remesh_kernel": "m4"}}
+# Remeshing needs a smooth kernel that conserves mass and momentum: Lambda_2 is discontinuous.
+REMESH_KERNELS = ("m4", "m6")
+
+
 @dataclass
 class SolverParams:
     """Numerical choices common to every case (command-line options of `run`)."""
@@ -148,7 +156,11 @@ class SolverParams:
         "impulse (0: SPEC B.3 exactly; see hrsph_ref/filters.py)"
     )
     filter_order: int = _opt(6, "order of that filter: 4 or 6")
-    kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2 (remeshing: m4)")
+    kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2, m6")
+    remesh_kernel: str = _opt(
+        "m4", "kernel of the remeshing: m4 (SPEC B.3), m6 (M'6: a higher-order transport, "
+        "3.4 times the scatter's work in 3-D)"
+    )
     integrator: str = _opt("rk3", "time integrator: rk3 (Williamson low-storage), rk3-ssp")
     backend: str = _opt("numba", "interpolation implementation: numba (fast), numpy (reference)")
     checkpoint_every: float = _opt(60.0, "wall seconds between checkpoints (> 0)")
@@ -174,6 +186,9 @@ class SolverParams:
             raise ValueError(f"filter = {self.filter!r} is out of range: allowed [0, 1]")
         check_order(self.filter_order)
         get_kernel(self.kernel)
+        if self.remesh_kernel not in REMESH_KERNELS:
+            raise ValueError(f"remesh_kernel = {self.remesh_kernel!r} is not known; allowed: "
+                             f"{', '.join(REMESH_KERNELS)}")
         get_integrator(self.integrator)
         check_backend(self.backend)
         check_positive("checkpoint_every", self.checkpoint_every, allow_none=False)

@@ -238,7 +238,7 @@ def advance(state, phys: Physics, sp: SolverParams, dt: float, gnorm: float, pen
     )
     if due:
         x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter * filter_scale,
-                         sp.filter_order)
+                         sp.filter_order, sp.remesh_kernel)
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
         strain, since = 0.0, 0

@@ -9,6 +9,7 @@ After the step the particles are remeshed with M'4 (every step by default).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time
 from collections import Counter
@@ -164,7 +165,7 @@ def advance(
     m = state.m
     if due:
         x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter * filter_scale,
-                         sp.filter_order)
+                         sp.filter_order, sp.remesh_kernel)
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
         strain, since = 0.0, 0
@@ -249,12 +250,14 @@ def _resume(out: Path, case: Case, cp: Any, sp: SolverParams) -> tuple[State, Ru
     arrays, meta = output.load_checkpoint(path)
     if meta["case"] != case.name:
         raise ValueError(f"resume: the checkpoint is of case {meta['case']!r}, not {case.name!r}")
-    now = _params_dict(cp, sp)
-    for group, values in meta["parameters"].items():
-        for k, v in values.items():
-            if k not in RESUMABLE_CHANGES and now[group].get(k) != v:
+    now = json.loads(json.dumps(_params_dict(cp, sp)))
+    stored = meta["parameters"]
+    for group, values in now.items():
+        for k in sorted(set(values) | set(stored.get(group, {}))):
+            v = output.stored_value(stored, group, k)
+            if k not in RESUMABLE_CHANGES and values.get(k) != v:
                 raise ValueError(
-                    f"resume: parameter {k} = {now[group].get(k)!r} differs from the "
+                    f"resume: parameter {k} = {values.get(k)!r} differs from the "
                     f"checkpoint's {v!r}; only {', '.join(sorted(RESUMABLE_CHANGES))} may change"
                 )
     state = State(meta["t"], meta["step"], arrays["x"], arrays["u"], arrays["m"],

@@ -23,7 +23,7 @@ def scattered(dim: int, n: int, h: float, spread: float) -> np.ndarray:
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-@pytest.mark.parametrize("kernel", ["m4", "lambda2"])
+@pytest.mark.parametrize("kernel", ["m4", "lambda2", "m6"])
 @pytest.mark.parametrize("degree", [0, 1, 2])
 def test_m2p_reproduces_polynomials(dim, kernel, degree):
     # A polynomial on a large mesh, sampled by particles well inside it (no periodic wrap).
@@ -67,26 +67,27 @@ def test_remeshing_particles_on_the_nodes_at_rest_changes_nothing(dim):
     x = node_positions((n,) * dim, h)
     m = rng.uniform(0.9, 1.1, n**dim) * h**dim
     u = np.zeros((dim, n**dim))
-    for backend in ("numba", "numpy"):
-        x2, m2, u2 = remesh(x, m, u, (n,) * dim, h, backend)
+    for backend, kernel in (("numba", "m4"), ("numpy", "m4"), ("numba", "m6")):
+        x2, m2, u2 = remesh(x, m, u, (n,) * dim, h, backend, kernel=kernel)
         np.testing.assert_array_equal(x2, x)
         # x / h is an integer only to round-off, so the weights are 1 and 0 to a few ulps.
         np.testing.assert_allclose(m2, m, rtol=1e-14, atol=0)
         np.testing.assert_array_equal(u2, 0.0)
 
 
-def test_remeshing_conserves_mass_and_momentum():
+@pytest.mark.parametrize("kernel", ["m4", "m6"])
+def test_remeshing_conserves_mass_and_momentum(kernel):
     n, h = 32, 1 / 32
     x = scattered(2, n, h, 0.4)
     m = rng.uniform(0.9, 1.1, n * n) * h * h
     u = rng.normal(size=(2, n * n))
-    x2, m2, u2 = remesh(x, m, u, (n, n), h)
+    x2, m2, u2 = remesh(x, m, u, (n, n), h, kernel=kernel)
     assert m2.sum() == pytest.approx(m.sum(), rel=1e-14)
     np.testing.assert_allclose(u2 @ m2, u @ m, rtol=0, atol=1e-13 * np.abs(u).sum() * h * h)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-@pytest.mark.parametrize("kernel", ["m4", "lambda2"])
+@pytest.mark.parametrize("kernel", ["m4", "lambda2", "m6"])
 @pytest.mark.parametrize("nq", [1, 4, 5])
 def test_numba_hot_path_agrees_with_numpy_reference(dim, kernel, nq):
     """nq = 4 fields (mass and impulse) is the 3-D scatter's compiled-in hot path; other
@@ -106,7 +107,7 @@ def test_numba_hot_path_agrees_with_numpy_reference(dim, kernel, nq):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-@pytest.mark.parametrize("kernel", ["m4", "lambda2"])
+@pytest.mark.parametrize("kernel", ["m4", "lambda2", "m6"])
 @pytest.mark.parametrize("nt", [2, 3])
 def test_parallel_kernels_split_the_particles_and_agree_with_numpy(dim, kernel, nt):
     """The parallel entry points called with nt particle ranges directly (so the split is
@@ -176,3 +177,20 @@ def test_m2p_is_the_transpose_of_p2m():
 def test_unknown_backend_is_refused():
     with pytest.raises(ValueError, match="backend = 'cuda'.*allowed: numba, numpy"):
         p2m(np.zeros((2, 1)), np.ones((1, 1)), (8, 8), 0.1, backend="cuda")
+
+
+def test_m6_remeshing_transports_a_wave_with_less_error_than_m4():
+    """Ten remeshings of a mass wave (8 nodes per wavelength) displaced by 0.3 h each time,
+    against the exactly shifted wave: M'4 is off by 9.0 % of the amplitude, M'6 by 1.4 %
+    (its transport is of higher order)."""
+    n, h, k, d = 32, 1 / 32, 4, 0.3
+    x0 = node_positions((n, n), h)
+    err = {}
+    for kernel in ("m4", "m6"):
+        m, u = 1.0 + 0.1 * np.sin(2 * np.pi * k * x0[0]), np.zeros((2, n * n))
+        for _ in range(10):
+            _, m, u = remesh(x0 + np.array([[d * h], [0.0]]), m, u, (n, n), h, kernel=kernel)
+        exact = 1.0 + 0.1 * np.sin(2 * np.pi * k * (x0[0] - 10 * d * h))
+        err[kernel] = np.abs(m - exact).max() / 0.1
+    assert err["m4"] == pytest.approx(0.0898, abs=0.001)
+    assert err["m6"] == pytest.approx(0.0138, abs=0.001)

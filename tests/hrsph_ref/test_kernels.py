@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from hrsph_ref.kernels import get_kernel, lambda2, m4, stencil, wall_weights
+from hrsph_ref.kernels import get_kernel, lambda2, m4, m6, stencil, wall_weights
 
 
-@pytest.mark.parametrize("kernel,fn", [("m4", m4), ("lambda2", lambda2)])
+@pytest.mark.parametrize("kernel,fn", [("m4", m4), ("lambda2", lambda2), ("m6", m6)])
 def test_stencil_weights_are_the_kernel_at_the_node_distances(kernel, fn):
     xi = np.random.default_rng(0).uniform(-5, 5, 1000)
     base, w = stencil(xi, kernel)
@@ -61,6 +61,26 @@ def test_wall_weights_conserve_three_moments():
     assert not np.allclose(printed.sum(axis=0), 1.0)
 
 
+def test_m6_conserves_moments_up_to_the_fourth_and_not_the_fifth():
+    xi = np.random.default_rng(2).uniform(-3, 3, 500)
+    base, w = stencil(xi, "m6")
+    nodes = base[None, :] + np.arange(6)[:, None]
+    for k in range(5):
+        np.testing.assert_allclose(np.sum(w * (nodes - xi) ** k, axis=0), 1.0 if k == 0 else 0.0,
+                                   atol=1e-12)
+    assert np.abs(np.sum(w * (nodes - xi) ** 5, axis=0)).max() > 0.1
+
+
+def test_m6_values_and_smoothness():
+    assert m6(0.0) == 1.0 and m6(1.0) == 0.0 and m6(2.0) == 0.0 and m6(3.0) == 0.0
+    for b in (1.0, 2.0, 3.0):  # continuous, with a continuous slope, at the breakpoints
+        e = 1e-6
+        assert abs(m6(b - e) - m6(b + e)) < 1e-5
+        slope_in = (m6(b - e) - m6(b - 2 * e)) / e
+        slope_out = (m6(b + 2 * e) - m6(b + e)) / e
+        assert abs(slope_in - slope_out) < 1e-4
+
+
 def test_unknown_kernel_is_refused():
-    with pytest.raises(ValueError, match="kernel = 'm6'.*allowed: m4, lambda2"):
-        get_kernel("m6")
+    with pytest.raises(ValueError, match="kernel = 'm8'.*allowed: m4, lambda2, m6"):
+        get_kernel("m8")

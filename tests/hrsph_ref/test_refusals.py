@@ -45,7 +45,8 @@ def test_bad_case_parameters(case, kw, match):
         ({"acoustic_cfl": 2.0}, r"acoustic_cfl = 2.0 is out of range: allowed \(0, 1.22474\]"),
         ({"remesh_every": 0}, r"remesh_every = 0 is out of range: an integer >= 1"),
         ({"dt": -1.0}, r"dt = -1.0 is out of range: it must be > 0"),
-        ({"kernel": "m6"}, r"kernel = 'm6' is not known"),
+        ({"kernel": "m8"}, r"kernel = 'm8' is not known"),
+        ({"remesh_kernel": "lambda2"}, r"remesh_kernel = 'lambda2' is not known; allowed: m4, m6"),
         ({"backend": "cuda"}, r"backend = 'cuda' is not known"),
     ],
 )
