@@ -124,7 +124,8 @@ def _report() -> None:
         "tg3d": ("3-D Taylor-Green, Re = 1600, to t = 20. Errors relative to the spectral "
                  "reference at the finest resolution run: max over t of |E - E_ref| / E_ref(0) "
                  "and of |eps - eps_ref| / max eps_ref.",
-                 ["label", "solver", "n", "remesh_every", "filter", "ma", "acoustic_cfl",
+                 ["label", "solver", "n", "remesh_every", "remesh_kernel", "filter", "ma",
+                  "acoustic_cfl",
                   "status", "steps", "wall_s", "threads", "eps_ratio_t1", "eps_ratio_t2",
                   "E_k_end", "eps_peak", "eps_peak_t",
                   "Z_peak", "Z_peak_t", "E_err_max", "E_err_end", "eps_err_max",
@@ -253,6 +254,9 @@ TG_RUNS = [
     ("tg3d_sph_32_f01", "sph", {"n": 32}, {"filter": 0.1}),
     ("tg3d_sph_32_l2", "sph", {"n": 32}, {"kernel": "lambda2"}),
     ("tg3d_sph_32_ma02", "sph", {"n": 32, "ma": 0.2}, {}),  # half the steps and remeshings
+    # The transport by remeshing is the excess's main part: M'6 instead of M'4 (not SPEC B.3)
+    ("tg3d_sph_32_m6", "sph", {"n": 32}, {"remesh_kernel": "m6"}),
+    ("tg3d_sph_64_m6", "sph", {"n": 64}, {"remesh_kernel": "m6"}),
 ]
 LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
 EARLY_T = 1.0  # reached by the unfiltered runs too (they blow up near t = 2)
@@ -275,6 +279,7 @@ def tg3d(only: set[str] | None) -> None:
                "ma": cp.get("ma", 0.1) if kind == "sph" else None,
                "acoustic_cfl": np_.get("acoustic_cfl", SolverParams().acoustic_cfl)
                if kind == "sph" else None,
+               "remesh_kernel": np_.get("remesh_kernel", "m4") if kind == "sph" else None,
                "status": s["status"], "steps": s["steps"], "wall_s": s["wall_seconds"],
                "threads": s.get("threads", 1), "E_k_end": s["E_k_end"],
                "eps_peak": s["dissipation_peak"],
@@ -376,8 +381,9 @@ def _tg3d_laminar_figure(rows: list[dict[str, Any]], ref_label: str) -> None:
                 / np.interp(t, r["t"], r["dissipation"]),
                 ls="-" if done else "--", lw=1.0 if row["label"].endswith("_l2") else 1.5,
                 label=f"{row['label']} (filter {row['filter']:g}, c dt/h "
-                f"{row.get('acoustic_cfl', 0.8):g}, Ma {row['ma']:g})"
-                + ("" if done else ", failed"))
+                f"{row.get('acoustic_cfl', 0.8):g}, Ma {row['ma']:g}"
+                + (", M'6" if row.get("remesh_kernel") == "m6" else "")
+                + (")" if done else "), failed"))
     ax.axhline(1.0, color="k", lw=0.8)
     ax.axvline(LAMINAR_T, color="0.6", ls=":")
     ax.set_ylim(0.0, 6.0)

@@ -158,8 +158,8 @@ class SolverParams:
     filter_order: int = _opt(6, "order of that filter: 4 or 6")
     kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2, m6")
     remesh_kernel: str = _opt(
-        "m4", "kernel of the remeshing: m4 (SPEC B.3), m6 (M'6: a higher-order transport, "
-        "3.4 times the scatter's work in 3-D)"
+        "m4", "kernel of the remeshing: m4 (SPEC B.3), m6 (M'6: a higher-order transport; its "
+        "3-D scatter costs 2.9 times M'4's)"
     )
     integrator: str = _opt("rk3", "time integrator: rk3 (Williamson low-storage), rk3-ssp")
     backend: str = _opt("numba", "interpolation implementation: numba (fast), numpy (reference)")
