@@ -256,6 +256,7 @@ TG_RUNS = [
     ("tg3d_sph_32_ma02", "sph", {"n": 32, "ma": 0.2}, {}),  # half the steps and remeshings
     # The transport by remeshing is the excess's main part: M'6 instead of M'4 (not SPEC B.3)
     ("tg3d_sph_32_m6", "sph", {"n": 32}, {"remesh_kernel": "m6"}),
+    ("tg3d_sph_32_m6_f0", "sph", {"n": 32}, {"remesh_kernel": "m6", "filter": 0.0}),
     ("tg3d_sph_64_m6", "sph", {"n": 64}, {"remesh_kernel": "m6"}),
 ]
 LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
