@@ -280,7 +280,8 @@ def tg3d(only: set[str] | None) -> None:
                "ma": cp.get("ma", 0.1) if kind == "sph" else None,
                "acoustic_cfl": np_.get("acoustic_cfl", SolverParams().acoustic_cfl)
                if kind == "sph" else None,
-               "remesh_kernel": np_.get("remesh_kernel", "m4") if kind == "sph" else None,
+               "remesh_kernel": np_.get("remesh_kernel", SolverParams().remesh_kernel)
+               if kind == "sph" else None,
                "status": s["status"], "steps": s["steps"], "wall_s": s["wall_seconds"],
                "threads": s.get("threads", 1), "E_k_end": s["E_k_end"],
                "eps_peak": s["dissipation_peak"],

@@ -203,6 +203,16 @@ def _p2m_3d(x, q, out, inv_h, kid, sup, nq, lo, hi):
 
 
 @numba.njit(cache=True, inline="always")
+def _p2m_3d_nq(x, q, out, inv_h, kid, sup, lo, hi):
+    """_p2m_3d with nq = 4 (mass and impulse, the hot path) compiled in as a constant, which
+    lets LLVM unroll the rows; other field counts take the generic branch."""
+    if q.shape[0] == 4:
+        _p2m_3d(x, q, out, inv_h, kid, sup, 4, lo, hi)
+    else:
+        _p2m_3d(x, q, out, inv_h, kid, sup, q.shape[0], lo, hi)
+
+
+@numba.njit(cache=True, inline="always")
 def _m2p_2d(x, f, out, inv_h, kid, sup, lo, hi):
     nf = f.shape[0]
     nx, ny = f.shape[1], f.shape[2]
@@ -292,27 +302,17 @@ def _p2m_2d_m6(x, q, out, inv_h):
 
 @numba.njit(cache=True)
 def _p2m_3d_m4(x, q, out, inv_h):
-    # nq = 4 (mass and impulse) is the hot path: a constant lets LLVM unroll the rows
-    if q.shape[0] == 4:
-        _p2m_3d(x, q, out, inv_h, 0, 4, 4, 0, x.shape[1])
-    else:
-        _p2m_3d(x, q, out, inv_h, 0, 4, q.shape[0], 0, x.shape[1])
+    _p2m_3d_nq(x, q, out, inv_h, 0, 4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_l2(x, q, out, inv_h):
-    if q.shape[0] == 4:
-        _p2m_3d(x, q, out, inv_h, 1, 3, 4, 0, x.shape[1])
-    else:
-        _p2m_3d(x, q, out, inv_h, 1, 3, q.shape[0], 0, x.shape[1])
+    _p2m_3d_nq(x, q, out, inv_h, 1, 3, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_m6(x, q, out, inv_h):
-    if q.shape[0] == 4:
-        _p2m_3d(x, q, out, inv_h, 2, 6, 4, 0, x.shape[1])
-    else:
-        _p2m_3d(x, q, out, inv_h, 2, 6, q.shape[0], 0, x.shape[1])
+    _p2m_3d_nq(x, q, out, inv_h, 2, 6, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
@@ -370,32 +370,23 @@ def _p2m_2d_m6_par(x, q, priv, inv_h):
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_m4_par(x, q, priv, inv_h):
-    nt, n, nq = priv.shape[0], x.shape[1], q.shape[0]
+    nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        if nq == 4:
-            _p2m_3d(x, q, priv[t], inv_h, 0, 4, 4, t * n // nt, (t + 1) * n // nt)
-        else:
-            _p2m_3d(x, q, priv[t], inv_h, 0, 4, nq, t * n // nt, (t + 1) * n // nt)
+        _p2m_3d_nq(x, q, priv[t], inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_l2_par(x, q, priv, inv_h):
-    nt, n, nq = priv.shape[0], x.shape[1], q.shape[0]
+    nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        if nq == 4:
-            _p2m_3d(x, q, priv[t], inv_h, 1, 3, 4, t * n // nt, (t + 1) * n // nt)
-        else:
-            _p2m_3d(x, q, priv[t], inv_h, 1, 3, nq, t * n // nt, (t + 1) * n // nt)
+        _p2m_3d_nq(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_m6_par(x, q, priv, inv_h):
-    nt, n, nq = priv.shape[0], x.shape[1], q.shape[0]
+    nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        if nq == 4:
-            _p2m_3d(x, q, priv[t], inv_h, 2, 6, 4, t * n // nt, (t + 1) * n // nt)
-        else:
-            _p2m_3d(x, q, priv[t], inv_h, 2, 6, nq, t * n // nt, (t + 1) * n // nt)
+        _p2m_3d_nq(x, q, priv[t], inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
