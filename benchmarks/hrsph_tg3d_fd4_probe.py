@@ -11,12 +11,14 @@ not help). Writes benchmarks/results/hrsph_tg3d_fd4_probe.md.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
 import numpy as np
 
-from hrsph_ref import solver
+from hrsph_ref import equations, solver
+from hrsph_ref import operators as op
 from hrsph_ref.cases import get_case
 from hrsph_ref.params import SolverParams
 
@@ -39,18 +41,23 @@ def _d2dx2(f, a, h):
             - np.roll(f, 2, a)) / (12 * h * h)
 
 
+@contextlib.contextmanager
+def _fourth_order():
+    """operators.ddx and d2dx2 (which gradient and equations.viscous_force call) as the
+    fourth-order stencils, for the duration of the block only."""
+    saved = op.ddx, op.d2dx2
+    op.ddx, op.d2dx2 = _ddx, _d2dx2
+    try:
+        yield
+    finally:
+        op.ddx, op.d2dx2 = saved
+
+
 def acceleration_fd4(rho, u, p, h, mu, model="dns", cs=0.17, backend="numpy"):
-    """equations.acceleration (DNS) with fourth-order stencils in place of second-order."""
-    d = u.shape[0]
-    force = -np.stack([_ddx(p, a, h) for a in range(d)])
-    div = [_ddx(u[j], j, h) for j in range(d)]
-    for i in range(d):
-        acc = (4.0 / 3.0) * _d2dx2(u[i], i, h)
-        for j in range(d):
-            if j != i:
-                acc += _d2dx2(u[i], j, h) + _ddx(div[j], i, h) / 3.0
-        force[i] += mu * acc
-    return force / rho, 0.0
+    """equations.acceleration with fourth-order stencils (its NumPy path, the one that goes
+    through operators; the time-step norms and diagnostics keep the second-order ones)."""
+    with _fourth_order():
+        return equations.acceleration(rho, u, p, h, mu, model, cs, "numpy")
 
 
 def _ratios(path: Path, ref) -> list[float]:
