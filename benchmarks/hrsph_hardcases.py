@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from hrsph_ref import output, solver, threads
+from hrsph_ref import output, process, solver, threads
 from hrsph_ref.cases import get_case
 from hrsph_ref.cases.isotropic import verdict as iso_verdict
 from hrsph_ref.params import SolverParams
@@ -258,6 +258,9 @@ TG_RUNS = [
     ("tg3d_sph_32_m6", "sph", {"n": 32}, {"remesh_kernel": "m6"}),
     ("tg3d_sph_32_m6_f0", "sph", {"n": 32}, {"remesh_kernel": "m6", "filter": 0.0}),
     ("tg3d_sph_64_m6", "sph", {"n": 64}, {"remesh_kernel": "m6"}),
+    # Is the 128^3 reference converged? 256^3 in one octant (the mirror symmetry: the cost of
+    # 128^3 per step), recorded at the same times as 128^3's
+    ("tg3d_ref_256", "spectral", {"n": 256}, {"record_every": 8, "symmetry": "mirror"}),
 ]
 LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
 EARLY_T = 1.0  # reached by the unfiltered runs too (they blow up near t = 2)
@@ -449,6 +452,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="threads per run (default: all cores; results agree to round-off)")
     a = p.parse_args(argv)
     only = set(a.only.split(",")) if a.only else None
+    process.setup_long_run()  # kill -TERM checkpoints and stops; memory reused
     with threads.use_threads(a.threads):
         {"dsl": dsl, "tg3d": tg3d, "isotropic": isotropic}[a.study](only)
     return 0

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import output, threads
+from . import output, process, threads
 from .cases import CASES, Case
 from .params import SolverParams
 
@@ -184,6 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "list":
         _list()
         return 0
+    process.setup_long_run()
     try:
         return _reference(args) if args.command == "reference" else _run(args)
     except ValueError as err:  # bad input: a message, not a traceback

@@ -126,7 +126,8 @@ def _opt(default, help: str, **kw):
 
 # Parameters added after runs were stored, with the value those runs had: a stored run that
 # lacks one matches only this value (so a checkpoint or summary of before stays usable).
-ADDED_LATER: dict[str, dict[str, Any]] = {"solver": {"remesh_kernel": "m4"}}
+ADDED_LATER: dict[str, dict[str, Any]] = {"solver": {"remesh_kernel": "m4"},
+                                          "reference": {"symmetry": "none"}}
 # Remeshing needs a smooth kernel that conserves mass and momentum: Lambda_2 is discontinuous.
 REMESH_KERNELS = ("m4", "m6")
 

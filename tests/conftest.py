@@ -20,3 +20,10 @@ def pytest_collection_modifyitems(config, items):
             if "openfoam" in item.keywords:
                 item.add_marker(pytest.mark.xfail(
                     reason="OpenFOAM is not installed (make setup installs it)", strict=True))
+
+
+# The hrSPH tests allocate mesh-sized temporaries every step: reuse freed pages (see
+# hrsph_ref/process.py), as the command line does.
+from hrsph_ref.process import keep_freed_memory  # noqa: E402
+
+keep_freed_memory()

@@ -50,3 +50,6 @@ class Case:
     # Brinkman penalisation (SPEC C): builds the solids' Penalty (hrsph_ref/penalisation.py)
     # for the physics; None: no solids, the plain step.
     penalty: Callable[[Any, Physics], Any] | None = None
+    # The flow keeps the Taylor-Green mirror symmetry (u_i odd in x_i, even in the others):
+    # the spectral reference may solve it in one octant (reference/mirror.py).
+    mirror_symmetric: bool = False

@@ -108,6 +108,7 @@ CASE = Case(
     record=record,
     measures=measures,
     write=write,
+    mirror_symmetric=True,
     # Kinetic energy only decays here; its exchange with acoustic waves is well below 1 %.
     energy_rise_limit=0.02,
 )

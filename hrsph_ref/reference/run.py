@@ -24,9 +24,11 @@ from tqdm import tqdm
 from .. import output
 from ..cases.base import Case, Snapshot
 from ..params import check_positive, check_range
+from . import mirror as mr
 from . import spectral as sp
 
 MAX_CFL = 0.9
+SYMMETRIES = ("none", "mirror")
 
 
 @dataclass
@@ -39,6 +41,9 @@ class ReferenceParams:
         "help": "force a fixed time step (refused above the advective limit)"})
     record_every: int = field(default=1, metadata={
         "help": "record the case's columns every this many steps (>= 1)"})
+    symmetry: str = field(default="none", metadata={
+        "help": "none, or mirror: solve in one octant, an eighth of the work, for a case "
+        "with the Taylor-Green mirror symmetry (taylor-green-3d); the same result"})
 
     def __post_init__(self) -> None:
         check_range("cfl", self.cfl, 0.0, MAX_CFL)
@@ -47,6 +52,81 @@ class ReferenceParams:
                 or self.record_every < 1):
             raise ValueError(f"record_every = {self.record_every!r} is out of range: an "
                              "integer >= 1")
+        if self.symmetry not in SYMMETRIES:
+            raise ValueError(f"symmetry = {self.symmetry!r} is out of range: allowed "
+                             f"{', '.join(SYMMETRIES)}")
+
+
+class _Periodic:
+    """The full box's numerics (spectral.py); state: the half-spectrum of the velocity."""
+
+    name = "pseudo-spectral (Fourier-Galerkin, 2/3 dealiasing, integrating-factor RK4)"
+
+    def __init__(self, phys: Any, x: np.ndarray) -> None:
+        self.phys, self.grid = phys, sp.Grid(phys.dim, phys.n, phys.length)
+        self.k, self.k2, self.mask = self.grid.k(), self.grid.k2(), self.grid.dealias_mask()
+        self.x, self.h = x, self.grid.h
+        self.mass = np.full(phys.particles, phys.rho0 * phys.h**phys.dim)
+        self.shape = phys.shape
+
+    def start(self, u0: np.ndarray) -> np.ndarray:
+        # Truncated to the dealiased modes from the start, so that the products of the kept
+        # modes are exact (Galerkin); the projection removes any divergence of the field.
+        uh = sp.forward(u0.reshape((self.phys.dim, *self.phys.shape)), self.phys.dim)
+        return sp.project(uh * self.mask, self.k, self.k2)
+
+    def step(self, uh: np.ndarray, dt: float) -> np.ndarray:
+        return sp.ifrk4_step(uh, dt, self.phys.nu, self.grid, self.k, self.k2, self.mask)
+
+    def velocity(self, uh: np.ndarray) -> np.ndarray:
+        return sp.inverse(uh, self.grid)
+
+    def energy_mean(self, uh: np.ndarray) -> float:
+        return sp.kinetic_energy_mean(uh, self.grid)
+
+    def enstrophy_mean(self, uh: np.ndarray) -> float:
+        return sp.enstrophy_mean(uh, self.grid)
+
+    def divergence_max(self, uh: np.ndarray) -> float:
+        return sp.divergence_max(uh, self.grid)
+
+
+class _Mirror:
+    """One octant's numerics (mirror.py); state: the sine/cosine amplitudes. The records see
+    the octant's points, each with the mass of its eight mirror images, so that the case's
+    volume sums are the box's."""
+
+    name = ("pseudo-spectral in one octant (sine/cosine Galerkin of the Taylor-Green mirror "
+            "symmetry, 2/3 dealiasing, integrating-factor RK4)")
+
+    def __init__(self, phys: Any, x: np.ndarray) -> None:
+        self.phys, self.grid = phys, mr.MirrorGrid(phys.n, phys.length)
+        self.x, self.h = self.grid.points().reshape(3, -1), self.grid.h
+        self.mass = np.full(self.grid.m**3, 8.0 * phys.rho0 * phys.h**3)
+        self.shape = (self.grid.m,) * 3
+
+    def start(self, u0: np.ndarray) -> np.ndarray:
+        c, off = mr.from_periodic(u0.reshape((3, *self.phys.shape)), self.grid)
+        if off > 1e-10:
+            raise ValueError(f"symmetry = 'mirror': the initial field is not mirror-symmetric "
+                             f"(its octant differs from the symmetric field's by {off:.2g} of "
+                             "max |u|); use symmetry none")
+        return c
+
+    def step(self, c: np.ndarray, dt: float) -> np.ndarray:
+        return mr.ifrk4_step(c, dt, self.phys.nu, self.grid)
+
+    def velocity(self, c: np.ndarray) -> np.ndarray:
+        return mr.velocity(c, self.grid)
+
+    def energy_mean(self, c: np.ndarray) -> float:
+        return mr.kinetic_energy_mean(c, self.grid)
+
+    def enstrophy_mean(self, c: np.ndarray) -> float:
+        return mr.enstrophy_mean(c, self.grid)
+
+    def divergence_max(self, c: np.ndarray) -> float:
+        return mr.divergence_max(c, self.grid)
 
 
 def _params(cp: Any, rp: ReferenceParams) -> dict[str, Any]:
@@ -82,23 +162,24 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
         raise ValueError(f"case = {case.name!r} has penalised solids; the spectral reference "
                          "is for fully periodic flows without solids")
     phys = case.physics(cp)
-    grid = sp.Grid(phys.dim, phys.n, phys.length)
     if phys.n % 2:
         raise ValueError(f"n = {phys.n} is out of range: the reference needs an even n")
+    if rp.symmetry == "mirror" and not case.mirror_symmetric:
+        raise ValueError(f"symmetry = 'mirror' is out of range for case {case.name!r}: its "
+                         "flow has no mirror symmetry (allowed: none)")
     t_end = case.t_end(cp)
     x, u0, _ = case.initial(cp, phys)
-    k, k2, mask = grid.k(), grid.k2(), grid.dealias_mask()
-    # Truncated to the dealiased modes from the start, so that the products of the kept modes
-    # are exact (Galerkin); the projection removes any divergence of the initial field.
-    uh = sp.project(sp.forward(u0.reshape((phys.dim, *phys.shape)), phys.dim) * mask, k, k2)
-    truncated = 1.0 - sp.kinetic_energy_mean(uh, grid) / max(
+    num = (_Mirror if rp.symmetry == "mirror" else _Periodic)(phys, x)
+    uh = num.start(u0)
+    truncated = 1.0 - num.energy_mean(uh) / max(
         0.5 * float(np.mean(np.sum(u0 * u0, axis=0))), 1e-300)
-    m = np.full(phys.particles, phys.rho0 * phys.h**phys.dim)
-    rho = np.full(phys.shape, phys.rho0)
-    u = sp.inverse(uh, grid)
-    if rp.dt is not None and rp.dt > sp.stable_dt(u, grid, MAX_CFL):
+    del x, u0  # the full box's particles: 0.4 GB each at 256^3, not needed by the octant
+    m, x = num.mass, num.x
+    rho = np.full(num.shape, phys.rho0)
+    u = num.velocity(uh)
+    if rp.dt is not None and rp.dt > sp.stable_dt(u, num.grid, MAX_CFL):
         raise ValueError(f"dt = {rp.dt:.6g} is above the stable limit: allowed (0, "
-                         f"{sp.stable_dt(u, grid, MAX_CFL):.6g}] (advective limit)")
+                         f"{sp.stable_dt(u, num.grid, MAX_CFL):.6g}] (advective limit)")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -107,10 +188,10 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     def record(t: float, step: int, dt: float, u: np.ndarray) -> dict[str, Any]:
         snap = Snapshot(t, x, u.reshape(phys.dim, -1), m, u, rho)
         row: dict[str, Any] = {"t": t, "step": step, "dt": dt,
-                               "kinetic_energy": sp.kinetic_energy_mean(uh, grid) * phys.volume}
+                               "kinetic_energy": num.energy_mean(uh) * phys.volume}
         row.update(case.record(cp, phys, snap))
         if "enstrophy" in row:
-            row["enstrophy"] = sp.enstrophy_mean(uh, grid)
+            row["enstrophy"] = num.enstrophy_mean(uh)
         n0 = len(history.get("t", []))
         for key, v in row.items():
             history.setdefault(key, [math.nan] * n0).append(v)
@@ -122,7 +203,7 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     if resume:
         arrays, meta = _load_resume(out / output.CHECKPOINT, case, cp, rp)
         uh = arrays["uh"]
-        u = sp.inverse(uh, grid)
+        u = num.velocity(uh)
         history = {k.split("/", 1)[1]: list(v.tolist()) for k, v in arrays.items()
                    if k.startswith("history/")}
         dts = list(arrays["dts"].tolist())
@@ -147,12 +228,12 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
                "[{elapsed}<{remaining}{postfix}]", desc=case.name + " (spectral) ")
     try:
         while t < t_end * (1.0 - 1e-12):
-            dt = rp.dt if rp.dt is not None else sp.stable_dt(u, grid, rp.cfl)
+            dt = rp.dt if rp.dt is not None else sp.stable_dt(u, num.grid, rp.cfl)
             dt = min(dt, t_end - t)
-            uh = sp.ifrk4_step(uh, dt, phys.nu, grid, k, k2, mask)
+            uh = num.step(uh, dt)
             t, step = t + dt, step + 1
             dts.append(dt)
-            u = sp.inverse(uh, grid)
+            u = num.velocity(uh)
             if not np.isfinite(u).all():
                 raise FloatingPointError("NaN or infinite velocity")
             bar.update(dt)
@@ -178,7 +259,7 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     checkpoint(wall)
     summary: dict[str, Any] = {
         "case": case.name,
-        "solver": "pseudo-spectral (Fourier-Galerkin, 2/3 dealiasing, integrating-factor RK4)",
+        "solver": num.name,
         "status": status,
         "reason": reason,
         "parameters": _params(cp, rp),
@@ -194,7 +275,7 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
         "threads": scipy.fft.get_workers(),  # FFT workers of this invocation
         "dt_min": min(dts) if dts else None,
         "dt_max": max(dts) if dts else None,
-        "divergence_max_end": sp.divergence_max(uh, grid),
+        "divergence_max_end": num.divergence_max(uh),
     }
     summary.update(case.measures(cp, phys, cols))
     common = ["t", "step", "dt", "kinetic_energy"]

@@ -83,3 +83,37 @@ def test_resume_refuses_changed_physics(tmp_path, capsys):
 def test_resume_without_checkpoint_is_refused(tmp_path, capsys):
     assert main(["run", "taylor-green-2d", "--resume", "--out", str(tmp_path / "none")]) == 2
     assert "resume: there is no checkpoint" in capsys.readouterr().err
+
+
+def test_sigterm_stops_a_run_with_its_checkpoint_and_the_same_command_resumes(tmp_path):
+    # kill -TERM (a time limit, the end of a session) must not lose the run: the process
+    # stops as on Ctrl-C, with an "interrupted" summary and a checkpoint at its last step.
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "hrsph_ref", "run", "taylor-green-2d", "--n", "64",
+           "--t-end", "50", "--out", str(out)]
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+    seen = b""
+    deadline = time.monotonic() + 120
+    while b"t=" not in seen and time.monotonic() < deadline:  # the loop's progress bar
+        seen += os.read(p.stderr.fileno(), 256)
+    time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted", err.decode()[-500:]
+    assert 0 < s["t"] < 50 and s["steps"] > 0
+    ckpt = np.load(out / "checkpoint.npz")
+    assert json.loads(str(ckpt["__meta__"]))["step"] == s["steps"]  # not an older one
+    # the same command resumes it (to a nearer end, to keep the test short)
+    assert main(["run", "taylor-green-2d", "--resume", "--t-end", str(s["t"] + 0.05),
+                 "--out", str(out), "--quiet"]) == 0
+    done = json.loads((out / "summary.json").read_text())
+    assert done["status"] == "completed" and done["steps"] == s["steps"] + 40  # dt 0.00125
+    assert done["t"] == pytest.approx(s["t"] + 0.05, rel=1e-12)

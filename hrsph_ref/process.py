@@ -1,0 +1,60 @@
+"""Process-wide settings of a long run: freed memory kept for reuse, SIGTERM as an interrupt.
+
+Memory. Every step allocates temporaries of the mesh's size (16 MB each at 128^3). glibc
+serves blocks this large with a fresh mmap, or trims them off its heap, and gives them back
+on free, so each step faults in new pages that the kernel must map and zero; on this
+project's machine (a sandboxed kernel, where a fault is dear) 64^3 Taylor-Green ran 2.2
+times faster with the memory kept. With mmap off and a high trim threshold the heap keeps
+what it once held: the peak memory is the same, the pages are reused. Not glibc (macOS,
+musl): nothing is done.
+
+SIGTERM (`kill`, a batch system's time limit) stops a run the way Ctrl-C does: the run loops
+catch KeyboardInterrupt, write their checkpoint and an "interrupted" summary, and the same
+command resumes. Without it a killed run loses everything since its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import signal
+import sys
+
+# mallopt parameters (malloc.h)
+M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_MAX = -1, -2, -4
+_KEEP = 1 << 30  # 1 GiB of free memory at the heap's top before it is returned
+_done = False
+
+
+def keep_freed_memory() -> bool:
+    """Set glibc's malloc so that freed blocks are reused; True if it was applied."""
+    global _done
+    if _done:
+        return True
+    if not sys.platform.startswith("linux"):
+        return False
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name) if name else ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):  # not glibc
+        return False
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    _done = all(mallopt(p, v) == 1 for p, v in
+                ((M_MMAP_MAX, 0), (M_TRIM_THRESHOLD, _KEEP), (M_TOP_PAD, 64 << 20)))
+    return _done
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def terminate_as_interrupt() -> None:
+    """From now on SIGTERM raises KeyboardInterrupt in the main thread."""
+    signal.signal(signal.SIGTERM, _interrupt)
+
+
+def setup_long_run() -> None:
+    """Both of the above: what the command line and the benchmarks call first."""
+    keep_freed_memory()
+    terminate_as_interrupt()
