@@ -59,4 +59,3 @@ def test_hrsph_and_reference_agree_across_thread_counts(tmp_path):
         np.testing.assert_allclose(b["E_k"], a["E_k"], rtol=0, atol=1e-12 * a["E_k"][0])
         s = json.loads((tmp_path / f"{cmd}1" / "summary.json").read_text())
         assert "threads" not in json.dumps(s["parameters"])  # not a property of the run
-
