@@ -56,6 +56,7 @@ bench: setup
 	$(VPY) benchmarks/analysis_report_speed.py
 	$(VPY) benchmarks/lesmodels_bench.py
 	$(VPY) benchmarks/hrsph_speed_error.py
+	$(VPY) benchmarks/hrsph_memory.py
 
 # The LES study (study/README.md). From scratch it takes hours on 2 cores (about 6 h for the
 # coarse study, 1.5 h for STUDY_MESH=tiny): every run shows its progress and is kept in

@@ -231,6 +231,10 @@ TG_RUNS = [
     ("tg3d_sph_64", "sph", {"n": 64}, {}),
     ("tg3d_sph_64_remesh2", "sph", {"n": 64}, {"remesh_every": 2}),
     ("tg3d_ref_128", "spectral", {"n": 128}, {"record_every": 4}),
+    # Is the 128^3 reference converged? 256^3 in one octant (the mirror symmetry: the cost of
+    # 128^3 per step), recorded at the same times as 128^3's.
+    # Before the hrSPH rows: their errors are against the finest reference run so far
+    ("tg3d_ref_256", "spectral", {"n": 256}, {"record_every": 8, "symmetry": "mirror"}),
     ("tg3d_sph_64_remesh4", "sph", {"n": 64}, {"remesh_every": 4}),
     ("tg3d_sph_128", "sph", {"n": 128}, {}),
     # Is the 64^3 error the filter's? (it dissipates early) A quarter of the default strength,
@@ -258,9 +262,6 @@ TG_RUNS = [
     ("tg3d_sph_32_m6", "sph", {"n": 32}, {"remesh_kernel": "m6"}),
     ("tg3d_sph_32_m6_f0", "sph", {"n": 32}, {"remesh_kernel": "m6", "filter": 0.0}),
     ("tg3d_sph_64_m6", "sph", {"n": 64}, {"remesh_kernel": "m6"}),
-    # Is the 128^3 reference converged? 256^3 in one octant (the mirror symmetry: the cost of
-    # 128^3 per step), recorded at the same times as 128^3's
-    ("tg3d_ref_256", "spectral", {"n": 256}, {"record_every": 8, "symmetry": "mirror"}),
 ]
 LAMINAR_T = 2.0  # before the transition: the reference's dissipation is still the laminar one
 EARLY_T = 1.0  # reached by the unfiltered runs too (they blow up near t = 2)
