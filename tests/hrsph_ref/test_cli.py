@@ -89,6 +89,7 @@ def test_sigterm_stops_a_run_with_its_checkpoint_and_the_same_command_resumes(tm
     # kill -TERM (a time limit, the end of a session) must not lose the run: the process
     # stops as on Ctrl-C, with an "interrupted" summary and a checkpoint at its last step.
     import os
+    import re
     import signal
     import subprocess
     import sys
@@ -100,10 +101,10 @@ def test_sigterm_stops_a_run_with_its_checkpoint_and_the_same_command_resumes(tm
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
     seen = b""
-    deadline = time.monotonic() + 120
-    while b"t=" not in seen and time.monotonic() < deadline:  # the loop's progress bar
+    deadline = time.monotonic() + 300
+    # the progress bar past t = 0 (a fresh clone compiles the kernels in the first step)
+    while not re.search(rb"t=(?!0/)[0-9.e+-]+/", seen) and time.monotonic() < deadline:
         seen += os.read(p.stderr.fileno(), 256)
-    time.sleep(0.5)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     s = json.loads((out / "summary.json").read_text())
