@@ -2,11 +2,10 @@
 
 Memory. Every step allocates temporaries of the mesh's size (16 MB each at 128^3). glibc
 serves blocks this large with a fresh mmap, or trims them off its heap, and gives them back
-on free, so each step faults in new pages that the kernel must map and zero; on this
-project's machine (a sandboxed kernel, where a fault is dear) 64^3 Taylor-Green ran 2.2
-times faster with the memory kept. With mmap off and a high trim threshold the heap keeps
-what it once held: the peak memory is the same, the pages are reused. Not glibc (macOS,
-musl): nothing is done.
+on free, so each step faults in new pages that the kernel must map and zero. With mmap off
+and a high trim threshold the heap keeps what it once held and reuses it: on 64^3
+Taylor-Green 17 times fewer page faults, 8-16 % less wall time, 2 % more peak memory
+(benchmarks/results/hrsph_memory.md). Not glibc (macOS, musl): nothing is done.
 
 SIGTERM (`kill`, a batch system's time limit) stops a run the way Ctrl-C does: the run loops
 catch KeyboardInterrupt, write their checkpoint and an "interrupted" summary, and the same
