@@ -453,8 +453,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="threads per run (default: all cores; results agree to round-off)")
     a = p.parse_args(argv)
     only = set(a.only.split(",")) if a.only else None
-    process.setup_long_run()  # kill -TERM checkpoints and stops; memory reused
-    with threads.use_threads(a.threads):
+    with process.long_run(), threads.use_threads(a.threads):  # kill -TERM: checkpoint, stop
         {"dsl": dsl, "tg3d": tg3d, "isotropic": isotropic}[a.study](only)
     return 0
 

@@ -184,9 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "list":
         _list()
         return 0
-    process.setup_long_run()
     try:
-        return _reference(args) if args.command == "reference" else _run(args)
+        with process.long_run():
+            return _reference(args) if args.command == "reference" else _run(args)
     except ValueError as err:  # bad input: a message, not a traceback
         print(f"error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -91,10 +91,10 @@ def stored_value(stored: Mapping[str, Any], group: str, key: str) -> Any:
     values = stored.get(group, {})
     if key in values:
         return values[key]
-    return ADDED_LATER.get(group, {}).get(key, _MISSING)
+    return ADDED_LATER.get(group, {}).get(key, MISSING)
 
 
-_MISSING = object()
+MISSING = object()
 
 
 def same_parameters(stored: Mapping[str, Any], now: Mapping[str, Any]) -> bool:

@@ -14,10 +14,13 @@ command resumes. Without it a killed run loses everything since its last checkpo
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import signal
 import sys
+import threading
+from collections.abc import Iterator
 
 # mallopt parameters (malloc.h)
 M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_MAX = -1, -2, -4
@@ -48,12 +51,17 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-def terminate_as_interrupt() -> None:
-    """From now on SIGTERM raises KeyboardInterrupt in the main thread."""
-    signal.signal(signal.SIGTERM, _interrupt)
-
-
-def setup_long_run() -> None:
-    """Both of the above: what the command line and the benchmarks call first."""
+@contextlib.contextmanager
+def long_run() -> Iterator[None]:
+    """Memory kept for reuse (for the rest of the process), and for the body SIGTERM raises
+    KeyboardInterrupt; the previous handler is restored after, so that a caller (a test run,
+    say) keeps its own. Outside the main thread signals cannot be set: memory only."""
     keep_freed_memory()
-    terminate_as_interrupt()
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)

@@ -184,8 +184,9 @@ def divergence_max(c: Array, g: MirrorGrid) -> float:
 
 def from_periodic(u: Array, g: MirrorGrid) -> tuple[Array, float]:
     """Amplitudes of a periodic field u (3, n, n, n) on the nodes j h, and how far it is from
-    the mirror symmetry: the largest difference between its octant values and the symmetric
-    field's, over max |u| (round-off for a symmetric field).
+    the mirror symmetry: the largest difference over the whole box between its kept modes and
+    the symmetric field unfolded from the octant, over max |u| (round-off for a symmetric
+    field; the octant's points alone would miss an asymmetric part that vanishes on them).
 
     The field is moved half a cell by its Fourier series (exact for the kept modes) so that
     its octant values sit on the DCT grid."""
@@ -198,12 +199,11 @@ def from_periodic(u: Array, g: MirrorGrid) -> tuple[Array, float]:
     phase = shift[0][:, None, None] * shift[1][None, :, None] * shift[2][None, None, :]
     m = g.m
     c = np.empty((3, g.kept, g.kept, g.kept))
-    off = 0.0
+    box = np.empty((3, n, n, n))
     for i in range(3):
-        uh = scipy.fft.rfftn(u[i]) * keep * phase
-        oct_ = scipy.fft.irfftn(uh, s=(n, n, n))[:m, :m, :m]
-        c[i] = to_amplitudes(oct_, VELOCITY[i], g)
-        off = max(off, float(np.abs(to_physical(c[i], VELOCITY[i], g) - oct_).max()))
+        box[i] = scipy.fft.irfftn(scipy.fft.rfftn(u[i]) * keep * phase, s=(n, n, n))
+        c[i] = to_amplitudes(box[i, :m, :m, :m], VELOCITY[i], g)
+    off = float(np.abs(to_periodic(c, g) - box).max())
     scale = max(float(np.abs(u).max()), 1e-300)
     return project(c, g), off / scale
 

@@ -43,7 +43,8 @@ class ReferenceParams:
         "help": "record the case's columns every this many steps (>= 1)"})
     symmetry: str = field(default="none", metadata={
         "help": "none, or mirror: solve in one octant, an eighth of the work, for a case "
-        "with the Taylor-Green mirror symmetry (taylor-green-3d); the same result"})
+        "with the Taylor-Green mirror symmetry (taylor-green-3d); the same result (to "
+        "round-off at a fixed --dt)"})
 
     def __post_init__(self) -> None:
         check_range("cfl", self.cfl, 0.0, MAX_CFL)
@@ -141,11 +142,14 @@ def _load_resume(path: Path, case: Case, cp: Any, rp: ReferenceParams) -> tuple[
     if meta.get("case") != case.name or "uh" not in arrays:
         raise ValueError(f"resume: {path} is not a spectral checkpoint of case {case.name!r}")
     now = json.loads(json.dumps(_params(cp, rp)))
-    for group, values in meta["parameters"].items():
+    stored = meta["parameters"]
+    for group, values in now.items():  # a parameter added since: its value of before
         for k, v in values.items():
-            if now[group].get(k) != v:
-                raise ValueError(f"resume: parameter {k} = {now[group].get(k)!r} differs from "
-                                 f"the checkpoint's {v!r}; a resumed reference changes nothing")
+            was = output.stored_value(stored, group, k)
+            if was != v:
+                had = "none" if was is output.MISSING else repr(was)
+                raise ValueError(f"resume: parameter {k} = {v!r} differs from the "
+                                 f"checkpoint's {had}; a resumed reference changes nothing")
     return arrays, meta
 
 

@@ -104,7 +104,9 @@ def test_sigterm_stops_a_run_with_its_checkpoint_and_the_same_command_resumes(tm
     deadline = time.monotonic() + 300
     # the progress bar past t = 0 (a fresh clone compiles the kernels in the first step)
     while not re.search(rb"t=(?!0/)[0-9.e+-]+/", seen) and time.monotonic() < deadline:
-        seen += os.read(p.stderr.fileno(), 256)
+        chunk = os.read(p.stderr.fileno(), 256)
+        assert chunk, f"the run ended before its first step: {seen.decode()[-500:]}"
+        seen += chunk
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     s = json.loads((out / "summary.json").read_text())

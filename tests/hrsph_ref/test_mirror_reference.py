@@ -118,3 +118,44 @@ def test_mirror_refuses_an_asymmetric_case_or_field(tmp_path):
     assert mr.from_periodic(u, g)[1] > 1e-3
     with pytest.raises(ValueError, match="symmetry = 'foo' is out of range"):
         ReferenceParams(symmetry="foo")
+
+
+def test_symmetry_check_sees_an_asymmetric_part_that_vanishes_on_the_octants_points():
+    # A kept-mode f(x) with f = 0 on the m octant points exists (2 kept - 1 coefficients
+    # against m conditions): 0.3 f(x) cos(y) added to u_y (odd in y) breaks the symmetry
+    # where the octant's values cannot show it; the check over the whole box must.
+    n = 24
+    g = mr.MirrorGrid(n, L)
+    xo = (np.arange(g.m) + 0.5) * g.h
+    ks = np.arange(g.kept)
+    basis = np.hstack([np.cos(np.outer(xo, ks)), np.sin(np.outer(xo, ks[1:]))])
+    coef = np.linalg.svd(basis)[2][-1]  # a null vector: the last right-singular vector
+    assert np.abs(basis @ coef).max() < 1e-12
+    x = np.stack(np.meshgrid(*[np.arange(n) * g.h] * 3, indexing="ij"))
+
+    def f(t):
+        return (np.cos(np.multiply.outer(t, ks)) @ coef[:g.kept]
+                + np.sin(np.multiply.outer(t, ks[1:])) @ coef[g.kept:])
+
+    u = initial_velocity(x)
+    bump = f(x[0]) * np.cos(x[1])
+    assert np.abs(bump).max() > 0.1
+    u[1] += 0.3 * bump
+    assert mr.from_periodic(u, g)[1] > 0.01
+
+
+def test_mirror_run_resumes_and_refuses_a_periodic_checkpoint(tmp_path):
+    case = get_case("taylor-green-3d")
+    cp = case.params(n=16, re=1600.0, t_end=0.5)
+    a = run_reference(case, cp, ReferenceParams(dt=0.05, symmetry="mirror"), tmp_path / "a",
+                      progress=False)
+    # an octant checkpoint is not resumed by the periodic solver, nor the other way round
+    # (their states differ in kind); a run stored before the option existed counts as none
+    with pytest.raises(ValueError, match="parameter symmetry = 'none' differs"):
+        run_reference(case, cp, ReferenceParams(dt=0.05), tmp_path / "a", progress=False,
+                      resume=True)
+    run_reference(case, cp, ReferenceParams(dt=0.05), tmp_path / "b", progress=False)
+    with pytest.raises(ValueError, match="parameter symmetry = 'mirror' differs"):
+        run_reference(case, cp, ReferenceParams(dt=0.05, symmetry="mirror"), tmp_path / "b",
+                      progress=False, resume=True)
+    assert a["status"] == "completed"

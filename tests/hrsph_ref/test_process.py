@@ -38,3 +38,22 @@ def test_freed_memory_is_kept_for_reuse():
     assert keep["applied"]
     assert plain["faults"] >= 20 * 8  # 20 steps of at least 8 fresh huge pages
     assert keep["faults"] < 20
+
+
+def test_the_command_line_restores_the_callers_sigterm_handler(tmp_path):
+    # main() turns SIGTERM into an interrupt for its run only: a caller (this test run)
+    # keeps its own handler after it
+    import signal
+
+    from hrsph_ref.__main__ import main
+
+    def mine(signum, frame):
+        pass
+
+    old = signal.signal(signal.SIGTERM, mine)
+    try:
+        assert main(["run", "taylor-green-2d", "--n", "8", "--t-end", "0.01", "--quiet",
+                     "--out", str(tmp_path / "r")]) == 0
+        assert signal.getsignal(signal.SIGTERM) is mine
+    finally:
+        signal.signal(signal.SIGTERM, old)
