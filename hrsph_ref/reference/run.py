@@ -66,7 +66,7 @@ class _Periodic:
     def __init__(self, phys: Any, x: np.ndarray) -> None:
         self.phys, self.grid = phys, sp.Grid(phys.dim, phys.n, phys.length)
         self.k, self.k2, self.mask = self.grid.k(), self.grid.k2(), self.grid.dealias_mask()
-        self.x, self.h = x, self.grid.h
+        self.x = x
         self.mass = np.full(phys.particles, phys.rho0 * phys.h**phys.dim)
         self.shape = phys.shape
 
@@ -102,7 +102,7 @@ class _Mirror:
 
     def __init__(self, phys: Any, x: np.ndarray) -> None:
         self.phys, self.grid = phys, mr.MirrorGrid(phys.n, phys.length)
-        self.x, self.h = self.grid.points().reshape(3, -1), self.grid.h
+        self.x = self.grid.points().reshape(3, -1)
         self.mass = np.full(self.grid.m**3, 8.0 * phys.rho0 * phys.h**3)
         self.shape = (self.grid.m,) * 3
 
@@ -110,8 +110,8 @@ class _Mirror:
         c, off = mr.from_periodic(u0.reshape((3, *self.phys.shape)), self.grid)
         if off > 1e-10:
             raise ValueError(f"symmetry = 'mirror': the initial field is not mirror-symmetric "
-                             f"(its octant differs from the symmetric field's by {off:.2g} of "
-                             "max |u|); use symmetry none")
+                             f"(it differs from the symmetric field unfolded from its octant by "
+                             f"{off:.2g} of max |u|); use symmetry none")
         return c
 
     def step(self, c: np.ndarray, dt: float) -> np.ndarray:
