@@ -97,6 +97,20 @@ def stored_value(stored: Mapping[str, Any], group: str, key: str) -> Any:
 MISSING = object()
 
 
+def first_difference(stored: Mapping[str, Any], now: Mapping[str, Any],
+                     allowed: frozenset[str] = frozenset()) -> str | None:
+    """The first parameter (not in allowed) whose value now differs from a stored run's, as
+    "parameter k = now differs from the checkpoint's stored"; None if none does."""
+    now = json.loads(json.dumps(now))
+    for group, values in now.items():
+        for k in sorted(set(values) | set(stored.get(group, {}))):
+            was = stored_value(stored, group, k)
+            if k not in allowed and values.get(k) != was:
+                had = "none" if was is MISSING else repr(was)
+                return f"parameter {k} = {values.get(k)!r} differs from the checkpoint's {had}"
+    return None
+
+
 def same_parameters(stored: Mapping[str, Any], now: Mapping[str, Any]) -> bool:
     """Whether a stored run's parameters are these (JSON-normalised; see stored_value)."""
     now = json.loads(json.dumps(now))

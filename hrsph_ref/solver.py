@@ -9,7 +9,6 @@ After the step the particles are remeshed with M'4 (every step by default).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from collections import Counter
@@ -250,16 +249,11 @@ def _resume(out: Path, case: Case, cp: Any, sp: SolverParams) -> tuple[State, Ru
     arrays, meta = output.load_checkpoint(path)
     if meta["case"] != case.name:
         raise ValueError(f"resume: the checkpoint is of case {meta['case']!r}, not {case.name!r}")
-    now = json.loads(json.dumps(_params_dict(cp, sp)))
-    stored = meta["parameters"]
-    for group, values in now.items():
-        for k in sorted(set(values) | set(stored.get(group, {}))):
-            v = output.stored_value(stored, group, k)
-            if k not in RESUMABLE_CHANGES and values.get(k) != v:
-                raise ValueError(
-                    f"resume: parameter {k} = {values.get(k)!r} differs from the "
-                    f"checkpoint's {v!r}; only {', '.join(sorted(RESUMABLE_CHANGES))} may change"
-                )
+    diff = output.first_difference(meta["parameters"], _params_dict(cp, sp),
+                                   RESUMABLE_CHANGES)
+    if diff:
+        raise ValueError(f"resume: {diff}; only {', '.join(sorted(RESUMABLE_CHANGES))} may "
+                         "change")
     state = State(meta["t"], meta["step"], arrays["x"], arrays["u"], arrays["m"],
                   meta["strain"], meta["since_remesh"])
     history = {k.split("/", 1)[1]: list(v.tolist()) for k, v in arrays.items()

@@ -7,6 +7,8 @@ import shutil
 
 import pytest
 
+from hrsph_ref.process import keep_freed_memory
+
 os.environ.setdefault("WM_PROJECT_DIR", "/usr/share/openfoam")
 os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
 os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
@@ -22,8 +24,6 @@ def pytest_collection_modifyitems(config, items):
                     reason="OpenFOAM is not installed (make setup installs it)", strict=True))
 
 
-# The hrSPH tests allocate mesh-sized temporaries every step: reuse freed pages (see
-# hrsph_ref/process.py), as the command line does.
-from hrsph_ref.process import keep_freed_memory  # noqa: E402
-
+# The hrSPH tests allocate mesh-sized temporaries every step: reuse freed pages, as the
+# command line does.
 keep_freed_memory()

@@ -10,7 +10,6 @@ differences, a second-order approximation of it).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -141,15 +140,9 @@ def _load_resume(path: Path, case: Case, cp: Any, rp: ReferenceParams) -> tuple[
     arrays, meta = output.load_checkpoint(path)
     if meta.get("case") != case.name or "uh" not in arrays:
         raise ValueError(f"resume: {path} is not a spectral checkpoint of case {case.name!r}")
-    now = json.loads(json.dumps(_params(cp, rp)))
-    stored = meta["parameters"]
-    for group, values in now.items():  # a parameter added since: its value of before
-        for k, v in values.items():
-            was = output.stored_value(stored, group, k)
-            if was != v:
-                had = "none" if was is output.MISSING else repr(was)
-                raise ValueError(f"resume: parameter {k} = {v!r} differs from the "
-                                 f"checkpoint's {had}; a resumed reference changes nothing")
+    diff = output.first_difference(meta["parameters"], _params(cp, rp))
+    if diff:
+        raise ValueError(f"resume: {diff}; a resumed reference changes nothing")
     return arrays, meta
 
 

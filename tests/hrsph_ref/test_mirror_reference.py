@@ -144,7 +144,7 @@ def test_symmetry_check_sees_an_asymmetric_part_that_vanishes_on_the_octants_poi
     assert mr.from_periodic(u, g)[1] > 0.01
 
 
-def test_mirror_run_resumes_and_refuses_a_periodic_checkpoint(tmp_path):
+def test_resume_refuses_the_other_kinds_checkpoint(tmp_path):
     case = get_case("taylor-green-3d")
     cp = case.params(n=16, re=1600.0, t_end=0.5)
     a = run_reference(case, cp, ReferenceParams(dt=0.05, symmetry="mirror"), tmp_path / "a",
