@@ -1,0 +1,98 @@
+"""The shared rules for replacing an output directory (outdirs)."""
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from outdirs import OutDirError, check_replaceable, check_target, fresh_dir, made_by, replacing
+
+
+def _report(d: Path) -> Path:
+    d.mkdir(parents=True)
+    (d / ".analysis-report").write_text("")
+    (d / "report.md").write_text("old")
+    return d
+
+
+@pytest.mark.parametrize("bad", ["", ".", ".."])
+def test_cwd_and_parents_are_never_targets(tmp_path, monkeypatch, bad):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(OutDirError, match="--out"):
+        check_replaceable(bad, "--out", "analysis", force=True)
+
+
+def test_root_and_home_refused():
+    with pytest.raises(OutDirError, match="root"):
+        check_target("/", "--out")
+    with pytest.raises(OutDirError, match="home"):
+        check_target(Path.home(), "--out")
+
+
+def test_file_and_path_under_file_refused(tmp_path):
+    f = tmp_path / "f"
+    f.write_text("x")
+    with pytest.raises(OutDirError, match="is a file"):
+        check_target(f, "--out")
+    with pytest.raises(OutDirError, match="lies under the file"):
+        check_target(f / "sub", "--out")
+
+
+def test_without_force_a_nonempty_dir_is_refused(tmp_path):
+    d = _report(tmp_path / "r")
+    with pytest.raises(OutDirError, match="--force"):
+        check_replaceable(d, "--out", "analysis", force=False)
+    assert (d / "report.md").read_text() == "old"
+
+
+def test_foreign_and_unmarked_dirs_refused_and_kept(tmp_path):
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "thesis.tex").write_text("precious")
+    with pytest.raises(OutDirError, match="not an analysis report"):
+        check_replaceable(user, "--out", "analysis", force=True)
+    case = tmp_path / "case"
+    case.mkdir()
+    (case / "case.json").write_text(json.dumps({"foamcases_version": "0.1.0"}))
+    assert made_by(case) == "foamcases"
+    with pytest.raises(OutDirError, match="is a foamcases case, not an analysis report"):
+        check_replaceable(case, "--out", "analysis", force=True)
+    assert (user / "thesis.tex").read_text() == "precious" and (case / "case.json").exists()
+
+
+def test_git_checkout_and_case_below_refused(tmp_path):
+    d = _report(tmp_path / "r")
+    (d / "sub" / ".git").mkdir(parents=True)
+    with pytest.raises(OutDirError, match="git checkout"):
+        check_replaceable(d, "--out", "analysis", force=True)
+    d2 = _report(tmp_path / "r2")
+    (d2 / "deep" / "c").mkdir(parents=True)
+    (d2 / "deep" / "c" / "case.json").write_text("{}")
+    with pytest.raises(OutDirError, match="holds a foamcases case"):
+        check_replaceable(d2, "--out", "analysis", force=True)
+
+
+def test_replacing_swaps_on_success_and_keeps_old_on_failure(tmp_path):
+    d = _report(tmp_path / "r")
+    with pytest.raises(RuntimeError), replacing(d, "--out", "analysis", force=True) as tmp:
+        (tmp / "report.md").write_text("half")
+        raise RuntimeError("disk full")
+    assert (d / "report.md").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]  # no sibling left behind
+    with replacing(d, "--out", "analysis", force=True) as tmp:
+        assert tmp.parent == d.parent and tmp != d
+        (tmp / ".analysis-report").write_text("")
+        (tmp / "report.md").write_text("new")
+    assert (d / "report.md").read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_fresh_dir_empties_own_run(tmp_path):
+    d = tmp_path / "run"
+    d.mkdir()
+    (d / "summary.json").write_text(json.dumps({"tool": "hrsph_ref"}))
+    (d / "max_velocity.csv").write_text("stale")
+    out = fresh_dir(d, "--out", "hrsph_ref", force=True)
+    assert out == d.resolve() and out.is_dir() and not any(out.iterdir())
+    assert os.listdir(tmp_path) == ["run"]
