@@ -10,17 +10,20 @@ from __future__ import annotations
 import csv
 import json
 import math
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import facelayers, figures, measures
+import outdirs
+
+from . import corefit, facelayers, figures, measures
 from .cylindrical import vortex_centre_line
 from .readers import (
+    DamagedData,
     MissingData,
     case_record,
+    damaged,
     latest_sample_time,
     read_line,
     read_plane,
@@ -48,6 +51,8 @@ class CaseResult:
     fits: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     series: tuple[np.ndarray, np.ndarray] | None = None
     meridional: dict[str, np.ndarray] | None = None
+    # the reason of a null value in a few words, for its table cell (the full one is in notes)
+    why_null: dict[str, str] = field(default_factory=dict)
 
 
 def _finite(x: float | None) -> float | None:
@@ -83,6 +88,7 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         "vortex_centre_x_over_R": {k: None for k in PROFILE_LINES},
         "centre_slope": {k: None for k in PROFILE_LINES},
         "axial_vorticity_centre": {k: None for k in PROFILE_LINES},
+        "Vz_axis_over_max": {k: None for k in PROFILE_LINES},  # V_z on the vortex axis / max
         "swirl_number_sem": None,
         "F_theta_z_turb_norm": None,  # the resolved fluctuations' share of F_theta_z
         "plane_area_norm": None,  # cut area / pi R^2 per plane
@@ -180,16 +186,23 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
             xs = x - x0
             result.profiles[key] = (xs, vz, uy)
             fit = measures.better_fit(xs, uy, r_max=FIT_RADIUS)
-            s["lamb_oseen"][key] = {"Omega": _finite(fit.Omega_lamb_oseen), "c": _finite(fit.c),
-                                    "rms": _finite(fit.rms_lamb_oseen)}
+            core = corefit.lamb_oseen_core(xs, uy, r_max=FIT_RADIUS)
+            s["lamb_oseen"][key] = corefit.summary_entry(core)
             s["solid_body"][key] = {"Omega": _finite(fit.Omega_solid_body),
                                     "rms": _finite(fit.rms_solid_body)}
-            s["better_fit"][key] = fit.better
-            xf = np.linspace(-FIT_RADIUS, FIT_RADIUS, 181)
-            result.fits[key] = (xf, measures.lamb_oseen(xf, fit.Omega_lamb_oseen, fit.c))
+            # without a core the Lamb-Oseen fit is no candidate: solid-body rotation is left
+            s["better_fit"][key] = fit.better if core.found else "solid_body"
+            if core.found:
+                xf = np.linspace(-FIT_RADIUS, FIT_RADIUS, 181)
+                result.fits[key] = (xf, measures.lamb_oseen(xf, fit.Omega_lamb_oseen, fit.c))
+            else:
+                notes[f"lamb_oseen_{key}"] = core.reason or ""
+                result.why_null[f"lamb_oseen_{key}"] = core.short or ""
             slope = measures.centre_slope(xs, uy, CENTRE_HALF_WIDTH)
             s["centre_slope"][key] = _finite(slope)
             s["axial_vorticity_centre"][key] = _finite(measures.axial_vorticity_from_slope(slope))
+            s["Vz_axis_over_max"][key] = _finite(float(vz[int(np.argmin(np.abs(xs)))])
+                                                 / float(np.nanmax(vz)))
         except (MissingData, KeyError, ValueError) as exc:
             notes[f"profile_{key}"] = str(exc)
 
@@ -233,12 +246,16 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
         notes["meridional"] = str(exc)
 
     # -- cost
-    run = run_record(case)
+    try:
+        run = run_record(case)
+    except DamagedData as exc:
+        run = None
+        notes["cost"] = str(exc)
     if run is not None:
         tot = run.get("total", run)
         s["cost"] = {"steps": tot["steps"], "cpu_s": tot["cpu_s"], "wall_s": tot["wall_s"],
                      "ranks": run["ranks"]}
-    else:
+    elif "cost" not in notes:
         notes["cost"] = "no run.json (the case was not run with `python -m foamcases run`)"
     return result
 
@@ -274,12 +291,15 @@ def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,
         notes["swirl_number_sem"] = f"only {len(times)} plane samples in the window (need 3)"
         return None
     sem, mean_inst, r1s = [], [], []
+    skipped: list[str] = []
     for k in range(len(rec["planes_z_over_R"])):
         vals = []
         for t in times:
             try:
                 p = read_plane(case, f"z{k}", t)
                 vals.append(measures.swirl_number(p.xyz, p.area, p.fields["U"], R=R))
+            except DamagedData as exc:
+                skipped.append(str(exc))
             except (MissingData, KeyError):
                 continue
         v = np.array([x for x in vals if np.isfinite(x)])
@@ -288,8 +308,17 @@ def swirl_sampling_error(case: Path, rec: dict, spec: dict, t_scale: float,
         sem.append(_finite(e) if ok else None)
         r1s.append(_finite(r1) if ok else None)
         mean_inst.append(_finite(float(v.mean())) if ok else None)
+    if skipped:
+        notes["swirl_number_sem_skipped"] = "; ".join(skipped)
     return {"sem": sem, "lag1_correlation": r1s, "mean_of_samples": mean_inst,
             "samples": len(times), "interval_T": (float(times[1]) - float(times[0])) / t_scale}
+
+
+def _damaged(path: Path, exc: Exception) -> DamagedData:
+    """The reader's error naming the file (facelayers' own messages may not)."""
+    if str(path) in str(exc) or (isinstance(exc, MissingData) and not path.exists()):
+        return DamagedData(str(exc) if str(path) in str(exc) else f"{path} missing")
+    return damaged(path, exc)
 
 
 def face_layer_fluxes(case: Path, rec: dict, spec: dict, der: dict, t_mean: str,
@@ -298,13 +327,16 @@ def face_layer_fluxes(case: Path, rec: dict, spec: dict, der: dict, t_mean: str,
     plane (analysis.facelayers), from the reconstructed fields of the case's time folders;
     None (with the reason in notes) where the case has no such fields."""
     R, V_b = spec["R"], der["V_b"]
+    where = Path(case) / "constant/polyMesh"
     try:
         mesh = facelayers.read_polymesh(case)
         ncell = mesh.cell_centres.shape[0]
         layers = [facelayers.face_layer(mesh, z * R) for z in rec["planes_z_over_R"]]
-        U = facelayers.read_internal_field(Path(case) / t_mean / "UMean", ncell)
+        where = Path(case) / t_mean / "UMean"
+        U = facelayers.read_internal_field(where, ncell)
     except (MissingData, OSError, ValueError, KeyError) as exc:
-        notes["face_layers"] = f"fluxes from the cuts: {exc}"
+        # not written (a decomposed-only case), or cut short or damaged: named either way
+        notes["face_layers"] = f"fluxes from the cuts: {_damaged(where, exc)}"
         return None
     out: dict = {"face_layer_z_over_R": [lay.z / R for lay in layers]}
     S, fzz, ftz, qn, an = [], [], [], [], []
@@ -334,7 +366,7 @@ def face_layer_fluxes(case: Path, rec: dict, spec: dict, der: dict, t_mean: str,
             u = facelayers.read_internal_field(Path(case) / t / "U", ncell)
         except (MissingData, OSError, ValueError, KeyError) as exc:
             # a folder being written, or damaged: its sample is left out, with the reason
-            skipped.append(f"{t}: {exc}")
+            skipped.append(str(_damaged(Path(case) / t / "U", exc)))
             continue
         for k, lay in enumerate(layers):
             p = facelayers.layer_plane(mesh, lay, {"U": u})
@@ -365,9 +397,10 @@ def _write_csv(path: Path, header: list[str], rows) -> None:
                         for v in r])
 
 
-def _fmt(v, nd: int = 3) -> str:
+def _fmt(v, nd: int = 3, why: str | None = None) -> str:
+    """A number for a table; a missing one as null, with its reason where it has one."""
     if v is None:
-        return "null"
+        return f"null ({why})" if why else "null"
     if isinstance(v, float):
         return f"{v:.{nd}g}"
     return str(v)
@@ -405,12 +438,28 @@ def compare(results: list[CaseResult]) -> list[dict]:
 
 def write_report(cases: list[Path], out: Path, force: bool = False,
                  full_field: bool = True) -> dict:
+    """Measure the cases and write the report into out. Everything is written into a
+    temporary sibling that takes out's place at the end (outdirs.replacing), so a failure
+    part-way leaves an old report whole and no partial one. An existing out is replaced only
+    with force and only if it is an analysis report; a directory holding a case never."""
+    target = Path(out).expanduser().resolve()
+    for c in cases:
+        c = Path(c).resolve()
+        if c == target or target in c.parents:
+            raise ReportError(f"--out {out} holds the case {c} that the report is on: choose "
+                              "another directory")
+    try:
+        with outdirs.replacing(out, "--out", "analysis", force) as tmp:
+            return write_report_into(cases, tmp, full_field)
+    except outdirs.OutDirError as exc:
+        raise ReportError(str(exc)) from None
+
+
+def write_report_into(cases: list[Path], out: Path, full_field: bool = True) -> dict:
+    """The report's files in the existing directory out, its marker first."""
     out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            raise ReportError(f"{out} exists and is not empty: pass --force to replace it")
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
+    (out / outdirs.REPORT_MARKER).write_text(json.dumps(
+        {"tool": "analysis", "cases": [str(Path(c).resolve()) for c in cases]}) + "\n")
     names = [Path(c).resolve().name for c in cases]
     if len(set(names)) != len(names):  # same folder name in two places: make them unique
         names = [f"{Path(c).resolve().parent.name}_{Path(c).resolve().name}" for c in cases]
@@ -569,6 +618,15 @@ def _markdown(results: list[CaseResult], comparison: list[dict],
     for r, s in zip(results, S, strict=True):
         for key in PROFILE_LINES:
             lo, sb = s["lamb_oseen"][key], s["solid_body"][key]
+            why = r.why_null.get(f"lamb_oseen_{key}")
+            if lo is None and sb is not None:  # no core: the solid-body fit alone
+                na = _fmt(None, why=why)
+                lines.append(
+                    f"| {r.name} | {key} | {_fmt(s['vortex_centre_x_over_R'][key])} | {na} | "
+                    f"{na} | {na} | {_fmt(sb['Omega'])} | {_fmt(sb['rms'])} | "
+                    f"{s['better_fit'][key]} | {_fmt(s['centre_slope'][key])} | "
+                    f"{_fmt(s['axial_vorticity_centre'][key])} |")
+                continue
             if lo is None:
                 lines.append(f"| {r.name} | {key} | null | null | null | null | null | null | "
                              "null | null | null |")

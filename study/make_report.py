@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis import figures
-from analysis.report import CaseResult, compare
+from analysis import corefit, figures
+from analysis.report import FIT_RADIUS, CaseResult, compare
 
 STUDY = Path(__file__).resolve().parent
 RUNS = STUDY / "runs"
@@ -82,6 +82,8 @@ def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
             if f.exists():
                 c = _csv(f)
                 r.profiles[key] = (c["x_over_R_shifted"], c["Vz_over_Vb"], c["Vtheta_over_Vb"])
+        # a Lamb-Oseen fit without a core is null, also in a summary written before the check
+        r.summary = corefit.review_summary(r.summary, r.profiles, FIT_RADIUS)
         out[d.name] = r
     return out
 

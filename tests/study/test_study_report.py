@@ -6,6 +6,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from study import make_report
@@ -100,12 +101,19 @@ def test_fit_and_separation_rows_are_the_summaries(mesh):
     runs = make_report.load_runs(STUDY / "runs" / mesh)
     rows = make_report.profile_rows(runs)
     summaries = _summaries(mesh)
+    nulled = 0
     for line in rows["fit_rows"].splitlines():
         name, key, better, omega, c = [x.strip() for x in line.strip("|").split("|")][:5]
         lo = summaries[name]["lamb_oseen"][key]
-        assert omega == (f"{lo['Omega']:.3g}" if lo else "n/a")
-        assert c == (f"{lo['c']:.3g}" if lo else "n/a")
-        assert better.replace("-", "_").lower() == (summaries[name]["better_fit"][key] or "n/a")
+        # a fit whose c lies beyond the largest |x| <= 0.9 R of the profile found no core
+        x = runs[name].profiles[key][0]
+        no_core = lo is None or lo["c"] > np.max(np.abs(x[np.abs(x) <= 0.9]))
+        nulled += no_core and lo is not None
+        assert omega == ("n/a" if no_core else f"{lo['Omega']:.3g}")
+        assert c == ("n/a" if no_core else f"{lo['c']:.3g}")
+        want = "solid_body" if no_core else summaries[name]["better_fit"][key] or "n/a"
+        assert better.replace("-", "_").lower() == want
+    assert nulled > 0  # the study holds such fits (c up to the optimiser's bound, 900 R)
     for line in rows["sep_rows"].splitlines():
         name = line[2:].split(":")[0]
         length = summaries[name]["separation_length_over_R"]
