@@ -24,6 +24,25 @@ class MissingData(LookupError):
     """An input the case has not written (yet); the message says which and why."""
 
 
+class DamagedData(MissingData):
+    """An input the case wrote but that cannot be read (truncated or damaged); the message
+    names the file. A MissingData, so that the measure it feeds is null with this note."""
+
+
+def damaged(path: Path, why: object) -> DamagedData:
+    return DamagedData(f"{path}: unreadable, truncated or damaged ({why})")
+
+
+def _json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise damaged(path, exc) from None
+    if not isinstance(data, dict):
+        raise damaged(path, "not a JSON object")
+    return data
+
+
 @dataclass
 class Plane:
     xyz: np.ndarray  # (N, 3) face centres
@@ -54,12 +73,15 @@ def case_record(case: Path) -> dict:
     path = Path(case) / "case.json"
     if not path.exists():
         raise MissingData(f"{case}: no case.json (not a foamcases case)")
-    return json.loads(path.read_text())
+    rec = _json(path)
+    if not all(isinstance(rec.get(k), dict) for k in ("spec", "derived")):
+        raise damaged(path, "no spec or derived section")
+    return rec
 
 
 def run_record(case: Path) -> dict | None:
     path = Path(case) / "run.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    return _json(path) if path.exists() else None
 
 
 def sample_times(case: Path, kind: str = "planes") -> list[str]:
@@ -76,28 +98,55 @@ def latest_sample_time(case: Path, kind: str = "planes", need: str | None = None
     for t in reversed(times):
         folder = Path(case) / "postProcessing" / kind / t
         if kind == "planes":
-            f = folder / "z1.vtp"
-            if f.exists() and need in _vtp_arrays(f):
-                return t
+            # The first readable plane says what the time holds: a damaged file is named
+            # (by read_plane, later) instead of sending the report to an older time.
+            bad = []
+            for f in sorted(folder.glob("z*.vtp")):
+                try:
+                    arrays = _vtp_arrays(f)
+                except DamagedData as exc:
+                    bad.append(str(exc))
+                    continue
+                if need in arrays:
+                    return t
+                break
+            else:
+                if bad:
+                    raise DamagedData("; ".join(bad))
         elif any(need in p.stem.split("_")[1:] for p in folder.glob("*.xy")):
             return t
     raise MissingData(f"{case}: no postProcessing/{kind} time holds {need} (averaging not "
                       "started: the run has not reached T_1)")
 
 
-def _vtp_arrays(path: Path) -> list[str]:
+def _read_vtp(path: Path):
+    """A plane sample as pyvista PolyData; DamagedData for a file that does not end its XML
+    (written part-way) or that VTK reads as empty."""
     import pyvista as pv
 
-    return list(pv.read(path).cell_data.keys())
+    with path.open("rb") as fh:
+        fh.seek(max(0, path.stat().st_size - 64))
+        tail = fh.read()
+    if not tail.rstrip().endswith(b"</VTKFile>"):
+        raise damaged(path, "the XML does not end with </VTKFile>")
+    try:
+        mesh = pv.read(path)
+    except (OSError, ValueError, RuntimeError) as exc:
+        raise damaged(path, exc) from None
+    if mesh.n_cells == 0:
+        raise damaged(path, "no polygons")
+    return mesh
+
+
+def _vtp_arrays(path: Path) -> list[str]:
+    return list(_read_vtp(path).cell_data.keys())
 
 
 def read_plane(case: Path, name: str, time: str) -> Plane:
-    import pyvista as pv
-
     path = Path(case) / "postProcessing/planes" / time / f"{name}.vtp"
     if not path.exists():
         raise MissingData(f"{path} missing")
-    mesh = pv.read(path)
+    mesh = _read_vtp(path)
     sized = mesh.compute_cell_sizes(length=False, area=True, volume=False)
     xyz = np.asarray(mesh.cell_centers().points, dtype=float)
     fields = {k: np.asarray(mesh.cell_data[k], dtype=float) for k in mesh.cell_data.keys()}
@@ -140,12 +189,20 @@ def read_line(case: Path, name: str, time: str) -> Line:
     fields: dict[str, np.ndarray] = {}
     for f in files:
         names = f.stem[len(name) + 1:].split("_")
-        data = np.atleast_2d(np.loadtxt(f))
+        try:
+            data = np.atleast_2d(np.loadtxt(f, ndmin=2))
+        except ValueError as exc:  # a row cut short, or text that is not numbers
+            raise damaged(f, exc) from None
+        if data.size == 0:
+            raise damaged(f, "empty")
         ncomp = (data.shape[1] - 1) // len(names)
         if ncomp not in N_COMPONENTS or ncomp * len(names) + 1 != data.shape[1]:
-            raise ValueError(f"{f}: {data.shape[1]} columns do not fit fields {names}")
+            raise damaged(f, f"{data.shape[1]} columns do not fit fields {names}")
         if coord is None:
             coord = data[:, 0]
+        elif data.shape[0] != coord.size or not np.array_equal(data[:, 0], coord):
+            # the set's files are written together: fewer rows is a file cut short
+            raise damaged(f, f"{data.shape[0]} points, {files[0].name} has {coord.size}")
         for i, n in enumerate(names):
             block = data[:, 1 + i * ncomp: 1 + (i + 1) * ncomp]
             fields[n] = block[:, 0] if ncomp == 1 else block
@@ -162,13 +219,21 @@ def read_probe(case: Path, field_name: str = "U") -> tuple[np.ndarray, np.ndarra
         path = d / field_name
         if not path.exists():
             continue
-        for line in path.read_text().splitlines():
+        width = None
+        for i, line in enumerate(path.read_text(errors="replace").splitlines()):
             if not line.strip() or line.lstrip().startswith("#"):
                 continue
             head, _, rest = line.strip().partition(" ")
             m = _VEC.search(rest)
-            vals = [float(x) for x in (m.group(1) if m else rest).split()]
-            ts.append(float(head))
+            try:
+                vals = [float(x) for x in (m.group(1) if m else rest).split()]
+                ts.append(float(head))
+            except ValueError as exc:
+                raise damaged(path, f"line {i + 1}: {exc}") from None
+            if width is None:
+                width = len(vals)
+            elif len(vals) != width:
+                raise damaged(path, f"line {i + 1}: {len(vals)} values, not {width}")
             vs.append(vals)
     if not ts:
         raise MissingData(f"{case}: no probe data for {field_name}")
