@@ -1,0 +1,65 @@
+"""The results pages in docs/ are what the committed results give, and the docs hold no history."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = ROOT / "docs"
+# Pages that other parts of the project write; the README and docs link them before they exist.
+PLANNED = {"reliability.md", "convergence.md", "les-models.md", "measures.md", "mesh.md",
+           "hrsph-accuracy.md"}
+
+
+def _make_results():
+    spec = importlib.util.spec_from_file_location("make_results", DOCS / "make_results.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _pages() -> list[Path]:
+    return [ROOT / "README.md", *sorted(DOCS.glob("*.md"))]
+
+
+def test_results_pages_are_what_the_results_give():
+    assert _make_results().main(["--check"]) == 0
+
+
+def test_every_placeholder_is_filled():
+    mod = _make_results()
+    for page, text in mod.build().items():
+        assert "@{" not in text, page
+
+
+def test_a_table_number_is_the_json_value():
+    mod = _make_results()
+    r = mod.Results()
+    text = (DOCS / "results-hrsph.md").read_text()
+    row = next(s for s in text.splitlines() if s.startswith("| hrSPH 128^3 |"))
+    assert f"{r.tg3d('tg3d_sph_128').E_err_max * 100:.1f} %" in row
+    row = next(s for s in text.splitlines() if s.startswith("| 200 | 0.02 |"))
+    assert f"{r.pen('cyl_re1_200').drag_coefficient:.2f}" in row
+
+
+@pytest.mark.parametrize("page", _pages(), ids=lambda p: p.name)
+def test_docs_hold_no_history(page):
+    text = page.read_text()
+    assert not re.search(r"ession[s]? [0-9]", text, re.IGNORECASE), page
+    assert "SPEC" not in text, page
+    for phrase in ("since fixed", "the next issue", "was not converged then"):
+        assert phrase not in text, (page, phrase)
+
+
+@pytest.mark.parametrize("page", _pages(), ids=lambda p: p.name)
+def test_relative_links_exist(page):
+    for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+        if re.match(r"[a-z]+://", target):
+            continue
+        path = (page.parent / target).resolve()
+        assert path.exists() or path.name in PLANNED, (page.name, target)
