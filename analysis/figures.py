@@ -209,13 +209,15 @@ def plot_meridional_map(
     vmin: float | None = None,
     vmax: float | None = None,
     max_ratio: float | None = None,
+    zero_contour: ArrayLike | None = None,
 ) -> Figure:
     """Colour map of a field on the meridional plane y = 0, z/R across and x/R up.
 
     Scattered points (1-D x, z, values: cell centres of a cut) are drawn with ``tripcolor``
     on their Delaunay triangles; gridded ones (2-D arrays, NaN outside the fluid) with
     ``pcolormesh``. ``values`` may map titles to fields: one row each, on a common colour
-    scale so that, say, mean and instantaneous |U| can be compared.
+    scale so that, say, mean and instantaneous |U| can be compared. With ``zero_contour``
+    (a field at the same points, say V_z) its zero contour is drawn in white on every row.
     """
     fields = dict(values) if isinstance(values, Mapping) else {title: values}
     xs, zs = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
@@ -237,6 +239,14 @@ def plot_meridional_map(
                 mappable = ax.pcolormesh(
                     zs, xs, np.ma.masked_invalid(a), cmap=cmap, vmin=lo, vmax=hi, shading="auto"
                 )
+            if zero_contour is not None:
+                zc = np.asarray(zero_contour, dtype=float)
+                if tri is not None and np.nanmin(zc) < 0.0 < np.nanmax(zc):
+                    ax.tricontour(tri, zc.ravel(), levels=[0.0], colors="white",
+                                  linewidths=0.9)
+                elif tri is None and np.nanmin(zc) < 0.0 < np.nanmax(zc):
+                    ax.contour(zs, xs, np.ma.masked_invalid(zc), levels=[0.0], colors="white",
+                               linewidths=0.9)
             ax.set_aspect("equal")
             ax.margins(0.01)
             ax.set_ylabel("x / R")

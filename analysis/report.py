@@ -17,7 +17,7 @@ import numpy as np
 
 import outdirs
 
-from . import corefit, facelayers, figures, measures
+from . import corefit, facelayers, features, figures, measures
 from .cylindrical import vortex_centre_line
 from .readers import (
     DamagedData,
@@ -53,6 +53,7 @@ class CaseResult:
     meridional: dict[str, np.ndarray] | None = None
     # the reason of a null value in a few words, for its table cell (the full one is in notes)
     why_null: dict[str, str] = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)  # the feature measures' records, for figures
 
 
 def _finite(x: float | None) -> float | None:
@@ -62,7 +63,7 @@ def _finite(x: float | None) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def measure_case(case: Path, name: str | None = None) -> CaseResult:
+def measure_case(case: Path, name: str | None = None, full_field: bool = True) -> CaseResult:
     case = Path(case)
     rec = case_record(case)
     spec, der = rec["spec"], rec["derived"]
@@ -244,6 +245,9 @@ def measure_case(case: Path, name: str | None = None) -> CaseResult:
                                                    mp.fields["nutMean"] / der["nu"])
     except MissingData as exc:
         notes["meridional"] = str(exc)
+
+    # -- flow features: recirculation zones, ... (analysis.features)
+    features.measure(case, rec, s, notes, result.why_null, result.extra, full_field)
 
     # -- cost
     try:
@@ -432,6 +436,7 @@ def compare(results: list[CaseResult]) -> list[dict]:
                     (np.interp(grid, xc, vzc) - np.interp(grid, xf, vzf)) ** 2)))
                 d[f"{key}_Vtheta_rms_diff"] = float(np.sqrt(np.mean(
                     (np.interp(grid, xc, vtc) - np.interp(grid, xf, vtf)) ** 2)))
+        d.update(features.compare(r, fine))
         out.append(d)
     return out
 
@@ -463,7 +468,8 @@ def write_report_into(cases: list[Path], out: Path, full_field: bool = True) -> 
     names = [Path(c).resolve().name for c in cases]
     if len(set(names)) != len(names):  # same folder name in two places: make them unique
         names = [f"{Path(c).resolve().parent.name}_{Path(c).resolve().name}" for c in cases]
-    results = [measure_case(Path(c), n) for c, n in zip(cases, names, strict=True)]
+    results = [measure_case(Path(c), n, full_field=full_field)
+               for c, n in zip(cases, names, strict=True)]
     summary = {r.name: r.summary for r in results}
     comparison = compare(results)
 
@@ -529,7 +535,9 @@ def write_report_into(cases: list[Path], out: Path, full_field: bool = True) -> 
             fn = f"{r.name}_meridional_{key}.png"
             figures.plot_meridional_map(out / fn, m["x"], m["z"],
                                         np.linalg.norm(m[key], axis=1),
-                                        title=f"{r.name}: {title}, y = 0", label="|U| / V_b")
+                                        title=f"{r.name}: {title}, y = 0", label="|U| / V_b",
+                                        # the edges of the recirculation zones
+                                        zero_contour=m[key][:, 2] if key == "UMean" else None)
             figs.append((fn, f"{r.name}: {title} on the meridional plane"))
         if m.get("UMean") is not None:
             X, Z, Ux, Uz = _regular_grid(m["x"], m["z"], m["UMean"][:, 0], m["UMean"][:, 2])
@@ -546,6 +554,7 @@ def write_report_into(cases: list[Path], out: Path, full_field: bool = True) -> 
             except MissingData as exc:
                 r.summary["notes"]["vorticity_map"] = str(exc)
 
+    figs += features.draw(out, results)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
     if comparison:
         (out / "comparison.json").write_text(json.dumps(comparison, indent=2) + "\n")
@@ -655,6 +664,7 @@ def _markdown(results: list[CaseResult], comparison: list[dict],
         for d in comparison:
             lines.append(f"| {d['case']} | {d['against']} | "
                          + " | ".join(_fmt(d.get(k)) for k in keys) + " |")
+    lines += features.sections(results, _fmt)
     missing = [(r.name, k, v) for r in results for k, v in r.summary["notes"].items()]
     if missing:
         lines += ["", "## Missing inputs (null in summary.json)", ""]
