@@ -63,3 +63,20 @@ def test_relative_links_exist(page):
             continue
         path = (page.parent / target).resolve()
         assert path.exists() or path.name in PLANNED, (page.name, target)
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", heading.strip().lower())
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+@pytest.mark.parametrize("page", _pages(), ids=lambda p: p.name)
+def test_anchors_exist(page):
+    for target, anchor in re.findall(r"\]\(([^)#\s]*)#([^)\s]+)\)", page.read_text()):
+        path = (page.parent / target).resolve() if target else page
+        if not path.exists() or path.suffix != ".md":
+            continue
+        slugs = {_slug(s.lstrip("#")) for s in path.read_text().splitlines()
+                 if s.startswith("#")}
+        assert anchor in slugs, (page.name, target, anchor)
