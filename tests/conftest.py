@@ -13,6 +13,9 @@ os.environ.setdefault("WM_PROJECT_DIR", "/usr/share/openfoam")
 os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
 os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Ranks yield the core while they wait: several mpirun jobs at once (a developer's machine
+# with a background run) otherwise spin against each other and slow every one of them.
+os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
 
 
 def pytest_collection_modifyitems(config, items):
