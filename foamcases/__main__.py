@@ -5,12 +5,20 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import re
+import signal
 import sys
 from pathlib import Path
 
-from .dictionaries import CaseExistsError, read_case, write_case
+from outdirs import OutDirError
+
+from . import process
+from .dictionaries import CaseExistsError, CaseWriteError, read_case, write_case
 from .initial import InitError, check_source
+from .lock import LockError
+from .ranges import RANGES
+from .records import RecordError, read_record
 from .runner import RunError, has_results, latest_time, run_case
 from .spec import MODELS, PRESETS, CaseSpec, Resolution, SpecError
 
@@ -30,10 +38,25 @@ def _parse_set(items: list[str]) -> dict[str, object]:
         if "str" in typ:
             out[key] = val
         elif typ.startswith("int"):
-            out[key] = int(val)
+            out[key] = _number(key, val, int)
         else:
-            out[key] = None if val.lower() == "none" else float(val)
+            out[key] = None if val.lower() == "none" and "None" in typ else \
+                _number(key, val, float)
     return out
+
+
+def _number(name: str, text: str, kind: type) -> object:
+    """text as kind; SpecError naming the parameter and its range when it is not one."""
+    try:
+        v = kind(text)
+    except ValueError:
+        what = "an integer" if kind is int else "a number"
+        raise SpecError(f"{name} must be {what} in {RANGES.get(name, '(see --help)')}, got "
+                        f"{text!r}") from None
+    if kind is float and not math.isfinite(v):
+        raise SpecError(f"{name} must be a finite number in {RANGES.get(name, '')}, got "
+                        f"{text!r}")
+    return v
 
 
 def cmd_new(a: argparse.Namespace) -> int:
@@ -45,11 +68,12 @@ def cmd_new(a: argparse.Namespace) -> int:
     kw = {k: v for k, v in kw.items() if v is not None}
     kw.update(_parse_set(a.set or []))
     if a.resolution:
-        vals = [int(x) for x in a.resolution.split(",")]
+        texts = [x.strip() for x in a.resolution.split(",")]
         names = [f.name for f in dataclasses.fields(Resolution)]
-        if len(vals) != len(names):
+        if len(texts) != len(names):
             raise SpecError(f"--resolution takes {len(names)} integers: {','.join(names)}")
-        kw["resolution"] = Resolution(*vals)
+        kw["resolution"] = Resolution(*(_number(f"resolution.{n}", x, int)
+                                        for n, x in zip(names, texts, strict=True)))
     spec = CaseSpec(**kw)  # type: ignore[arg-type]
     print(f"Case {a.case_dir}: opening {spec.opening:g}, model {spec.model}, mesh "
           f"{spec.mesh_name}, {spec.cells} cells, {spec.np} rank(s)")
@@ -57,7 +81,7 @@ def cmd_new(a: argparse.Namespace) -> int:
     if init and a.force and Path(init["case"]).is_relative_to(Path(a.case_dir).resolve()):
         raise SpecError(f"--map-from {a.map_from} lies inside {a.case_dir}, which --force "
                         "would delete")
-    write_case(spec, Path(a.case_dir), force=a.force, init_from=init)
+    write_case(spec, a.case_dir, force=a.force, init_from=init)
     if init:
         print(f"  starts from {init['case']} at t = {init['time']} (T = {init['T']:.4g}), "
               "its fields mapped onto this mesh")
@@ -73,6 +97,7 @@ def cmd_new(a: argparse.Namespace) -> int:
 
 
 def cmd_run(a: argparse.Namespace) -> int:
+    process.install()  # for the whole command: a late Ctrl-C neither kills nor tracebacks
     info = run_case(Path(a.case_dir), resume=a.resume, force=a.force, progress=not a.quiet)
     print(json.dumps(info, indent=2))
     return 0
@@ -118,10 +143,17 @@ def cmd_info(a: argparse.Namespace) -> int:
           f" ({100 * frac:.1f} %)" + ("" if has_results(case) else ", not run yet"))
     run_json = case / "run.json"
     if run_json.exists():
-        r = json.loads(run_json.read_text())
+        r = read_record(run_json)
         tot = r.get("total", r)
-        print(f"Cost so far: {tot['steps']} steps, {tot['wall_s']:.1f} s wall, "
-              f"{tot['cpu_s']:.1f} core s, last status {r['status']}")
+        try:
+            print(f"Cost so far: {tot['steps']} steps, {tot['wall_s']:.1f} s wall, "
+                  f"{tot['cpu_s']:.1f} core s, last status {r['status']}")
+        except (KeyError, TypeError, ValueError):
+            raise RecordError(f"{run_json} is damaged (no total cost and status in it): "
+                              "restore it from a copy, or move it aside") from None
+        if r.get("reason"):
+            where = f"{r.get('log')}:{r['line']}" if r.get("line") else r.get("log")
+            print(f"  {r['reason']} (see {case / where if where else case})")
     return 0
 
 
@@ -177,12 +209,24 @@ def main(argv: list[str] | None = None) -> int:
     a = parser().parse_args(argv)
     try:
         return a.func(a)
-    except (SpecError, CaseExistsError, FileNotFoundError, NotImplementedError, InitError) as exc:
+    except (SpecError, CaseExistsError, FileNotFoundError, NotImplementedError, InitError,
+            OutDirError, RecordError, LockError, CaseWriteError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as exc:  # process.Interrupted too (a SIGTERM)
+        signum = getattr(exc, "signum", signal.SIGINT)
+        what = {"run": "the solver was stopped and run.json records the run; continue with "
+                       f"`python -m foamcases run {a.case_dir} --resume`",
+                "new": f"{a.case_dir or 'CASE_DIR'} is left as it was"}.get(a.cmd, "stopped")
+        print(f"error: interrupted by {signal.Signals(signum).name}: {what}", file=sys.stderr)
+        return 128 + signum
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"error: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

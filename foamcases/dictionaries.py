@@ -5,15 +5,19 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
-import shutil
 from pathlib import Path
 
 import numpy as np
 
+from outdirs import check_target, made_by, replacing
+
 from . import __version__
+from .lock import holder as lock_holder
 from .mesh import blockmesh_fields
 from .models import model as les_model
-from .spec import MONITOR_OVER_R, PLANES_Z_OVER_R, PROFILE_PLANES, CaseSpec
+from .paths import check_foam_path
+from .records import RecordError, read_record
+from .spec import MONITOR_OVER_R, PLANES_Z_OVER_R, PROFILE_PLANES, CaseSpec, SpecError
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 DICTIONARIES = (
@@ -38,6 +42,10 @@ LINE_POINTS = 201
 
 class CaseExistsError(FileExistsError):
     pass
+
+
+class CaseWriteError(RuntimeError):
+    """The case could not be written (a full disk, a read-only place); nothing was replaced."""
 
 
 def render(text: str, values: dict[str, object]) -> str:
@@ -259,16 +267,41 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
     """Write a complete case directory. Refuses an existing directory unless force.
 
     init_from: {"case", "time", "T"} of a source case (initial.check_source) whose fields
-    the run maps onto this mesh before the solver starts."""
-    case_dir = Path(case_dir)
-    if case_dir.exists() and any(case_dir.iterdir()):
+    the run maps onto this mesh before the solver starts.
+
+    The case is written (and meshed, when writing needs the mesh) into a temporary sibling
+    that replaces the old case only once it is complete (outdirs.replacing): force replaces
+    a foamcases case, nothing else, and never one being run."""
+    final = check_target(case_dir, "CASE_DIR")
+    check_foam_path(final, "CASE_DIR")
+    if final.is_dir() and any(final.iterdir()):
         if not force:
-            raise CaseExistsError(
-                f"{case_dir} exists and is not empty: choose another directory or pass --force "
-                "(which deletes it)"
-            )
-        shutil.rmtree(case_dir)
-    values = template_values(spec, case_dir.name,
+            raise CaseExistsError(f"CASE_DIR {case_dir} exists and is not empty: choose "
+                                  "another directory, or pass --force to replace it")
+        busy = made_by(final) == "foamcases" and lock_holder(final)
+        if busy:
+            raise CaseExistsError(f"CASE_DIR {case_dir} is being run by {busy}: not replaced")
+    existed = final.exists()
+    try:
+        with replacing(case_dir, "CASE_DIR", "foamcases", force) as tmp:
+            _fill(spec, tmp, final.name, check, init_from)
+            # The logs of a step run while writing name the temporary directory.
+            for log in tmp.glob("log.*"):
+                log.write_text(log.read_text(errors="replace").replace(str(tmp), str(final)))
+    except OSError as exc:
+        if isinstance(exc, CaseExistsError):
+            raise
+        left = "the old case is left as it was" if existed else "nothing is left behind"
+        where = f" ({exc.filename})" if exc.filename else ""
+        raise CaseWriteError(f"CASE_DIR {case_dir} could not be written: "
+                             f"{exc.strerror or exc}{where}; {left}") from exc
+    return final
+
+
+def _fill(spec: CaseSpec, case_dir: Path, name: str, check: bool,
+          init_from: dict | None) -> None:
+    """Every file of the case called name, written into the (empty) directory case_dir."""
+    values = template_values(spec, name,
                              float(init_from["time"]) if init_from else 0.0)
     values["map_step"] = map_step(init_from)
     case_dir.mkdir(parents=True, exist_ok=True)
@@ -297,7 +330,7 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
         "foamcases_version": __version__,
         "openfoam": "v1912",
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "name": case_dir.name,
+        "name": name,
         "spec": spec.to_dict(),
         "derived": spec.derived(),
         "les_model": {"name": spec.model, "openfoam_type": les_model(spec.model).foam_type},
@@ -307,12 +340,19 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
         "init_from": init_from,
     }
     (case_dir / "case.json").write_text(json.dumps(record, indent=2) + "\n")
-    return case_dir
 
 
 def read_case(case_dir: Path) -> tuple[CaseSpec, dict]:
+    """The case's parameters and record; RecordError naming case.json when it is damaged."""
     path = Path(case_dir) / "case.json"
     if not path.exists():
         raise FileNotFoundError(f"{case_dir} is not a foamcases case: no case.json")
-    record = json.loads(path.read_text())
-    return CaseSpec.from_dict(record["spec"]), record
+    record = read_record(path)
+    if not isinstance(record.get("spec"), dict):
+        raise RecordError(f"{path} is damaged (no \"spec\" object with the case's "
+                          "parameters): restore it from a copy")
+    try:
+        spec = CaseSpec.from_dict(record["spec"])
+    except (SpecError, TypeError) as exc:
+        raise RecordError(f"{path}: its parameters are refused: {exc}") from None
+    return spec, record

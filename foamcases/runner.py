@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import shutil
@@ -14,8 +13,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .dictionaries import read_case
-from .initial import is_mapped, map_fields
+from .errors import RunError
+from .history import History, entry_from_log
+from .initial import InitError, is_mapped, map_fields
+from .lock import case_lock
 from .logs import DIVERGED_RESIDUAL, LogState, parse_log
+from .paths import check_foam_path
+from .process import armed, interruptions, raise_pending, start, stop
 from .spec import CaseSpec
 
 FOAM_ENV = {
@@ -26,15 +30,6 @@ FOAM_ENV = {
     # Two ranks on two cores: do not oversubscribe warnings, do not bind to busy cores.
     "OMPI_MCA_rmaps_base_oversubscribe": "1",
 }
-
-
-class RunError(RuntimeError):
-    """A step failed; the message gives the reason and the log's path (and line)."""
-
-    def __init__(self, reason: str, log: Path, line: int | None = None):
-        where = f"{log}:{line}" if line else str(log)
-        super().__init__(f"{reason} (see {where})")
-        self.reason, self.log, self.line = reason, log, line
 
 
 def foam_env() -> dict[str, str]:
@@ -82,6 +77,11 @@ def has_results(case: Path) -> bool:
     )
 
 
+# Called with (old name, new name) when a log is moved aside: run_case renames the run.json
+# entries that name it.
+LOG_MOVED: list[Callable[[str, str], None]] = []
+
+
 def _next_log(case: Path, name: str) -> Path:
     """log.NAME, moving an older one to log.NAME.1, .2, ... so nothing is lost."""
     log = case / f"log.{name}"
@@ -89,19 +89,55 @@ def _next_log(case: Path, name: str) -> Path:
         i = 1
         while (case / f"log.{name}.{i}").exists():
             i += 1
-        log.rename(case / f"log.{name}.{i}")
+        moved = case / f"log.{name}.{i}"
+        log.rename(moved)
+        for hook in LOG_MOVED:
+            hook(log.name, moved.name)
     return log
+
+
+def _exit_text(rc: int) -> str:
+    if rc < 0:
+        return f"was killed by {signal.Signals(-rc).name} (not by this runner)"
+    return f"exited with code {rc}"
+
+
+# Below this much free space a failed write is most likely a full disk.
+FULL_DISK_BYTES = 16 * 1024 * 1024
+
+
+def _cause(case: Path, fatal: str | None) -> str:
+    """What a failed step's log and the file system say: the FOAM FATAL message's first lines
+    and, when the disk is (nearly) full, that."""
+    parts = [p for p in (fatal or "").split(" | ")
+             if p and not p.startswith(("From function", "in file", "FOAM exiting"))]
+    out = ": " + " ".join(parts[:3]) if parts else ""
+    try:
+        st = os.statvfs(case)
+        free = st.f_bavail * st.f_frsize
+    except OSError:
+        return out
+    if free < FULL_DISK_BYTES:
+        out += f"; the file system of {case} is full ({free // 1024} kB free)"
+    return out
 
 
 def _run_simple(case: Path, name: str, cmd: list[str], log_fn: Callable[[str], None]) -> Path:
     log = _next_log(case, name)
     log_fn(f"  {name}: {' '.join(cmd)}  > {log.name}")
     with log.open("w") as fh:
-        rc = subprocess.call(cmd, cwd=case, stdout=fh, stderr=subprocess.STDOUT, env=foam_env())
+        proc = start(cmd, case, fh, foam_env())
+    try:
+        rc = proc.wait()
+    except BaseException as exc:
+        # Interrupted: the same signal to the step's whole session; anything else: SIGTERM.
+        stop(proc, getattr(exc, "signum", signal.SIGTERM))
+        raise
     text = log.read_text(errors="replace")
     if rc != 0 or "FOAM FATAL" in text:
         line = next((i + 1 for i, s in enumerate(text.splitlines()) if "FOAM FATAL" in s), None)
-        raise RunError(f"{name} failed with exit code {rc}", log, line)
+        raise RunError(f"{name} {_exit_text(rc)}{_cause(case, parse_log(text).fatal)}", log,
+                       line)
     return log
 
 
@@ -115,17 +151,6 @@ class SolverResult:
     ended: bool
     log: Path
     dt: float
-
-
-def _kill(proc: subprocess.Popen) -> None:
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=20)
-    except (ProcessLookupError, subprocess.TimeoutExpired):
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
 
 
 def run_solver(
@@ -161,8 +186,7 @@ def run_solver(
     st = LogState()
     t0 = time.monotonic()
     with log.open("w") as fh:
-        proc = subprocess.Popen(cmd, cwd=case, stdout=fh, stderr=subprocess.STDOUT,
-                                env=foam_env(), start_new_session=True)
+        proc = start(cmd, case, fh, foam_env())
     failure: tuple[str, int | None] | None = None
     try:
         with log.open("r", errors="replace") as reader:
@@ -185,7 +209,7 @@ def run_solver(
                         f"Courant number ran away: max Co = {st.co_max:.3g} > {co_limit:g} at "
                         f"t = {st.time}", st.lines)
                 if failure:
-                    _kill(proc)
+                    stop(proc)
                     break
                 if bar is not None and st.time is not None:
                     bar.n = round(min(st.time, end_t) - start_t, 10)
@@ -200,11 +224,15 @@ def run_solver(
                         st.feed(line)
                     break
                 time.sleep(0.3)
+    except BaseException as exc:
+        # Interrupted: the same signal to mpirun and every rank; anything else: SIGTERM.
+        stop(proc, getattr(exc, "signum", signal.SIGTERM))
+        raise
     finally:
         if bar is not None:
             bar.close()
         if proc.poll() is None:
-            _kill(proc)
+            stop(proc)
     wall = time.monotonic() - t0
     if failure is None and st.fatal:
         failure = (f"pisoFoam stopped: {st.fatal}", st.fatal_line)
@@ -213,9 +241,9 @@ def run_solver(
         failure = (f"pisoFoam exited with code {proc.returncode}: floating point exception "
                    f"in {st.fpe_frame}", st.fpe_line)
     if failure is None and proc.returncode != 0:
-        failure = (f"pisoFoam exited with code {proc.returncode}", st.lines)
+        failure = (f"pisoFoam {_exit_text(proc.returncode)}", st.lines)
     if failure is not None:
-        raise RunError(failure[0], log, failure[1])
+        raise RunError(failure[0] + _cause(case, None), log, failure[1])
     cpu = (st.execution_s or 0.0) * spec.np
     return SolverResult(st.steps, st.time or start_t, wall, cpu, st.co_max_seen, st.ended, log,
                         st.dt or spec.dt_initial)
@@ -232,18 +260,14 @@ def unrecorded_solver_run(case: Path, np_: int) -> dict | None:
     if not log.exists() or (run_json.exists()
                             and run_json.stat().st_mtime >= log.stat().st_mtime):
         return None
-    st = parse_log(log.read_text(errors="replace"))
-    if st.steps == 0:
-        return None
-    i = 1
-    while (case / f"log.pisoFoam.{i}").exists():
-        i += 1
-    return {"status": "interrupted", "cells": None, "ranks": np_, "steps": st.steps,
-            "end_time": st.time, "wall_s": round(st.clock_s or 0.0, 3),
-            "cpu_s": round((st.execution_s or 0.0) * np_, 3), "total_wall_s": None,
-            "co_max_seen": st.co_max_seen, "dt": st.dt,
-            # run_solver moves the old log to this name before it starts
-            "log": f"log.pisoFoam.{i}"}
+    # Named log.pisoFoam: run_case renames the entry with the log when it moves it aside.
+    entry = entry_from_log("interrupted", log, np_, None)
+    written = latest_time(case)
+    if (entry["end_time"] or 0.0) < written - 1e-9 * max(written, 1.0):
+        entry["note"] = (f"{log} is incomplete (cut short?): it records {entry['steps']} "
+                         f"steps, to t = {entry['end_time']}, but fields were written up to "
+                         f"t = {written:g}; only the steps it records are counted")
+    return entry
 
 
 def _decomposed(case: Path, np_: int) -> bool:
@@ -269,20 +293,102 @@ def run_case(
     progress: bool = True,
     log_fn: Callable[[str], None] = print,
 ) -> dict:
-    """All steps of Allrun; returns (and writes to run.json) what the run cost."""
-    case = Path(case).resolve()
+    """All steps of Allrun; returns (and writes to run.json) what the run cost.
+
+    One runner per case (lock.case_lock). A failed step adds a "failed" entry to run.json
+    with the reason and the log's place, SIGINT or SIGTERM an "interrupted" one once the step
+    and every process of its session are stopped; then the error is raised on (a signal as
+    process.Interrupted, a KeyboardInterrupt)."""
+    case = check_foam_path(case, "CASE_DIR")
     spec, record = read_case(case)
     require_openfoam()
+    run = _Run(case, spec, log_fn)
+    with interruptions(), case_lock(case, log_fn):
+        LOG_MOVED.append(run.history.log_moved)
+        try:
+            with armed():
+                info = _steps(case, spec, record, resume, force, progress, log_fn, run)
+        except KeyboardInterrupt as exc:
+            name = signal.Signals(getattr(exc, "signum", signal.SIGINT)).name
+            run.record("interrupted", f"interrupted by {name}", None, None)
+            raise
+        except (RunError, InitError) as exc:
+            run.record("failed", getattr(exc, "reason", str(exc)), getattr(exc, "log", None),
+                       getattr(exc, "line", None))
+            raise
+        finally:
+            LOG_MOVED.remove(run.history.log_moved)
+        run.history.add(info)
+    raise_pending()  # a signal during the bookkeeping: the run is recorded, then stopped
+    return info
+
+
+class _Run:
+    """What a run_case has done so far, for the entry of a failure or an interruption."""
+
+    def __init__(self, case: Path, spec: CaseSpec, log_fn: Callable[[str], None]):
+        self.case, self.spec, self.log_fn = case, spec, log_fn
+        self.history = History(case)
+        self.cells: int | None = None
+        self.solver_t0: float | None = None
+        self.res: SolverResult | None = None
+
+    def record(self, status: str, reason: str, log: Path | None, line: int | None) -> None:
+        if not self.history.loaded:
+            return  # refused before anything ran: run.json is left as it is
+        case, np_ = self.case, self.spec.np
+        if self.res is not None:
+            entry = _result_entry(self.res, self.cells, np_, self.res.wall_s)
+        elif self.solver_t0 is not None:
+            entry = entry_from_log(status, case / "log.pisoFoam", np_,
+                                   time.monotonic() - self.solver_t0)
+        else:
+            logs = sorted(case.glob("log.*"), key=lambda p: p.stat().st_mtime)
+            entry = {"status": status, "cells": self.cells, "ranks": np_, "steps": 0,
+                     "end_time": latest_time(case), "wall_s": 0.0, "cpu_s": 0.0,
+                     "total_wall_s": None, "co_max_seen": None, "dt": None,
+                     "log": logs[-1].name if logs else None}
+        if log is not None:
+            log = Path(log)
+            entry["log"] = log.name if log.parent == case else str(log)
+        entry.update(status=status, reason=reason, line=line, cells=self.cells)
+        try:
+            self.history.add(entry)
+        except OSError as exc:  # a full disk: the failure itself matters more
+            self.log_fn(f"  warning: {self.history.path} could not be written "
+                        f"({exc.strerror}); this run is not recorded in it")
+
+
+def _result_entry(res: SolverResult, cells: int | None, np_: int, wall_s: float) -> dict:
+    return {"status": "stopped", "cells": cells, "ranks": np_, "steps": res.steps,
+            "end_time": res.end_time, "wall_s": round(wall_s, 3), "cpu_s": round(res.cpu_s, 3),
+            "total_wall_s": None, "co_max_seen": res.co_max_seen, "dt": res.dt,
+            "log": res.log.name}
+
+
+def _steps(case: Path, spec: CaseSpec, record: dict, resume: bool, force: bool,
+           progress: bool, log_fn: Callable[[str], None], run: _Run) -> dict:
     if has_results(case) and not resume:
         if not force:
             raise RunError(
                 "case already has results: pass --resume to continue from the latest time "
                 f"({latest_time(case):g}) or --force to delete them and start over", case)
         subprocess.call(["./Allclean"], cwd=case, stdout=subprocess.DEVNULL)
+    run.history.load()  # a damaged run.json is refused before anything runs
+    lost = unrecorded_solver_run(case, spec.np)
+    if lost is not None:
+        if lost.get("note"):
+            log_fn(f"  note: {lost['note']}")
+        if lost["steps"]:
+            # A run killed part-way wrote no run.json; its steps still cost core hours.
+            run.history.add(lost)
+            log_fn(f"  the solver run that {lost['log']} records ({lost['steps']} steps, "
+                   f"{lost['wall_s']:.0f} s) is added to run.json's history as interrupted")
     t_start = time.monotonic()
     if not (case / "constant/polyMesh/faces").exists():
         _run_simple(case, "blockMesh", ["blockMesh"], log_fn)
     cells = check_mesh(case, log_fn)
+    run.cells = cells
     if cells != spec.cells:
         raise RunError(f"mesh has {cells} cells, the generator stated {spec.cells}",
                        case / "log.checkMesh")
@@ -292,17 +398,9 @@ def run_case(
     if spec.np > 1 and not _decomposed(case, spec.np):
         # -force: a decomposition left half-done by an interrupted run is redone, not reused.
         _run_simple(case, "decomposePar", ["decomposePar", "-force"], log_fn)
-    history = []
-    run_json = case / "run.json"
-    if run_json.exists():
-        history = json.loads(run_json.read_text()).get("history", [])
-    lost = unrecorded_solver_run(case, spec.np)
-    if lost is not None:
-        # A run killed part-way wrote no run.json; its steps still cost core hours.
-        history.append(lost)
-        log_fn(f"  the interrupted solver run in {lost['log']} ({lost['steps']} steps, "
-               f"{lost['wall_s']:.0f} s) is added to run.json's history")
+    run.solver_t0 = time.monotonic()
     res = run_solver(case, spec, progress=progress, log_fn=log_fn)
+    run.res = res
     if spec.np > 1:
         _run_simple(case, "reconstructPar", ["reconstructPar", "-newTimes"], log_fn)
     info = {
@@ -320,13 +418,6 @@ def run_case(
         "dt": res.dt,
         "log": res.log.name,
     }
-    history.append(info)
-    total = {
-        "steps": sum(h["steps"] for h in history),
-        "wall_s": round(sum(h["wall_s"] for h in history), 3),
-        "cpu_s": round(sum(h["cpu_s"] for h in history), 3),
-    }
-    run_json.write_text(json.dumps({**info, "total": total, "history": history}, indent=2) + "\n")
     log_fn(f"  done: {res.steps} steps to t = {res.end_time:g} (T = "
            f"{res.end_time / spec.t_scale:.4g}) in {res.wall_s:.1f} s wall")
     return info

@@ -29,6 +29,22 @@ class SpecError(ValueError):
     """A parameter out of its allowed range; the message names both."""
 
 
+# Ranges of the scales, lengths, counts and times; every refusal states its range.
+SCALE_RANGE = (1e-6, 1e6)  # R and V_b: any unit system whose numbers 10 digits write exactly
+L_C_MAX_OVER_R = 100.0
+L_E_MAX_OVER_R = 50.0
+RESOLUTION_MAX = 100_000  # cells along one block edge
+# OpenFOAM's labels are 32-bit and a hex mesh has about 3 faces per cell: the face count
+# reaches 2^31 - 1 at about 7e8 cells.
+MAX_CELLS = 700_000_000
+# Fewer cells per rank and the ranks exchange more than they compute (and a block may get
+# none: decomposePar fails).
+CELLS_PER_RANK_MIN = 1000
+MAX_STEPS = 100_000_000
+# A fixed dt below this Courant number at the peak speed is a typo, not a choice.
+CO_MIN = 1e-3
+
+
 @dataclass(frozen=True)
 class Resolution:
     """Cells of the block structure (see geometry.py for the topology).
@@ -53,6 +69,9 @@ class Resolution:
             v = getattr(self, f.name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise SpecError(f"resolution.{f.name} must be an integer >= 1, got {v!r}")
+            if v > RESOLUTION_MAX:
+                raise SpecError(f"resolution.{f.name} must be an integer in [1, "
+                                f"{RESOLUTION_MAX}], got {v!r}")
         if self.n_t < 2:
             raise SpecError(f"resolution.n_t must be >= 2, got {self.n_t}")
 
@@ -80,6 +99,10 @@ class Resolution:
 # coarse is 14.5, not 15: 14 cells per quarter circle instead of 15 make the steps 7 % longer
 # and the cells 15 % fewer, which brings T = 25-30 on 2 ranks to about 40 min (issue 2).
 PRESET_SCALE = {"tiny": 7.0, "coarse": 14.5, "medium": 31.0, "paper": 62.0}
+
+
+def _real(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 @dataclass(frozen=True)
@@ -120,12 +143,27 @@ class CaseSpec:
             v = getattr(self, name)
             if v is None:
                 return
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            if not (_real(v) and math.isfinite(v) and v > 0):
                 raise SpecError(f"{name} must be a positive finite number, got {v!r}")
 
         for name in ("R", "L_c", "R_e", "L_e", "V_b", "Re", "V_r_i", "h", "R_i", "max_co",
                      "dt", "write_interval_T", "S_d_target"):
             positive(name)
+        # Before any comparison: nan compares false with every bound.
+        for name in ("opening", "core_fraction", "V_theta_i", "inlet_intensity", "T_1", "T_2"):
+            v = getattr(self, name)
+            if not (_real(v) and math.isfinite(v)):
+                raise SpecError(f"{name} must be a finite number, got {v!r}")
+        lo, hi = SCALE_RANGE
+        for name in ("R", "V_b"):
+            if not (lo <= getattr(self, name) <= hi):
+                raise SpecError(f"{name} must be in [{lo:g}, {hi:g}], got {getattr(self, name)!r}")
+        if self.L_c > L_C_MAX_OVER_R * self.R:
+            raise SpecError(f"L_c must be <= {L_C_MAX_OVER_R:g} R = {L_C_MAX_OVER_R * self.R:g}, "
+                            f"got {self.L_c!r}")
+        if self.L_e > L_E_MAX_OVER_R * self.R:
+            raise SpecError(f"L_e must be in (0, {L_E_MAX_OVER_R:g} R] = (0, "
+                            f"{L_E_MAX_OVER_R * self.R:g}], got {self.L_e!r}")
         if not (0.0 < self.opening <= 1.0):
             raise SpecError(f"opening must be in (0, 1], got {self.opening!r}")
         if not (0.0 < self.R_e < self.R):
@@ -147,8 +185,9 @@ class CaseSpec:
         if not (0.0 <= self.T_1 < self.T_2):
             raise SpecError(f"T_1 must be in [0, T_2) = [0, {self.T_2}), got {self.T_1!r}")
         if self.T_2 > 1000:
-            raise SpecError(f"T_2 must be <= 1000, got {self.T_2!r}")
-        if not (isinstance(self.np, int) and 1 <= self.np <= 4096):
+            raise SpecError(f"T_2 must be in (0, 1000], got {self.T_2!r}")
+        if not (isinstance(self.np, int) and not isinstance(self.np, bool)
+                and 1 <= self.np <= 4096):
             raise SpecError(f"np (MPI ranks) must be an integer in [1, 4096], got {self.np!r}")
         if self.h is not None and self.h > 10 * self.R:
             raise SpecError(f"h must be in (0, 10 R] = (0, {10 * self.R}], got {self.h!r}")
@@ -173,12 +212,59 @@ class CaseSpec:
             )
         if self.R_i is not None and self.R_i > 20 * self.R:
             raise SpecError(f"R_i must be in (1.05 R, 20 R], got {self.R_i!r}")
+        if self.inlet_radius > 20 * self.R:
+            raise SpecError(
+                f"R_i must be in (1.05 R, 20 R] = ({1.05 * self.R:g}, {20 * self.R:g}]; from "
+                f"continuity it is {self.inlet_radius:.4g} (raise V_r_i or h)"
+            )
         if self.dt is not None:
             period = self.write_interval_T * self.L_c / self.V_b
             if self.dt > period:
                 raise SpecError(f"dt must be <= the write interval {period:g}, got {self.dt!r}")
+        self._validate_counts()
+
+    def _validate_counts(self) -> None:
+        """Cells, ranks, time step, writes and steps: each against its range (the lengths are
+        bounded first, so that counting the cells is cheap)."""
         # Resolution is validated by its own dataclass; build it here once to check the preset.
-        _ = self.cells
+        cells = self.cells
+        if cells > MAX_CELLS:
+            raise SpecError(f"cells (of the {self.mesh_name} mesh) must be at most "
+                            f"{MAX_CELLS:.3g} (OpenFOAM's 32-bit labels count the faces, about "
+                            f"3 per cell), got {cells:.4g}: choose a coarser mesh or resolution")
+        max_np = max(1, min(4096, cells // CELLS_PER_RANK_MIN))
+        if not (isinstance(self.np, int) and 1 <= self.np <= max_np):
+            raise SpecError(f"np (MPI ranks) must be an integer in [1, {max_np}] (at least "
+                            f"{CELLS_PER_RANK_MIN} cells per rank; this mesh has {cells}), "
+                            f"got {self.np!r}")
+        step = self.dt_at_courant(self.max_co)
+        if self.dt is not None:
+            lo, hi = self.dt_at_courant(CO_MIN), self.write_interval
+            if self.dt < lo:
+                raise SpecError(f"dt must be in [{lo:.3g}, {hi:.6g}] (a Courant number of at "
+                                f"least {CO_MIN:g} at the peak speed, at most the write "
+                                f"interval), got {self.dt!r}")
+            step = self.dt
+        lo_T = step / self.t_scale
+        if not (lo_T <= self.write_interval_T <= self.T_2):
+            raise SpecError(f"write_interval_T must be in [{lo_T:.3g}, {self.T_2:g}] (at least "
+                            "one time step, at most T_2, so that fields are written), got "
+                            f"{self.write_interval_T!r}")
+        last = self.last_write_T()
+        if last is None or last < self.T_1 - 1e-9 * self.T_2:
+            raise SpecError(f"write_interval_T = {self.write_interval_T:g} writes no fields in "
+                            f"[T_1, T_2] = [{self.T_1:g}, {self.T_2:g}] (the last write is at "
+                            f"T = {last or 0:g}); at most T_2 - T_1 = "
+                            f"{self.T_2 - self.T_1:g} always writes there")
+        if self.steps_estimate > MAX_STEPS:
+            raise SpecError(f"steps (T_2 over the time step) must be at most {MAX_STEPS:.0e}, "
+                            f"got {self.steps_estimate:.3g}: raise dt or max_co, or lower T_2")
+
+    def last_write_T(self, T_0: float = 0.0) -> float | None:
+        """T of the last field write of a run from T_0 to T_2 (pisoFoam writes at T_0 + k
+        write_interval_T, k >= 1, and not at endTime unless it is one of those), or None."""
+        k = math.floor((self.T_2 - T_0) / self.write_interval_T + 1e-9)
+        return T_0 + k * self.write_interval_T if k >= 1 else None
 
     # ---- derived numbers (the one place they are computed) ------------------------------
     @property
@@ -275,10 +361,14 @@ class CaseSpec:
         measured on tiny)."""
         if self.dt is not None:
             return self.dt
-        u_max = U_PEAK_FACTOR * self.bulk_velocity * (self.R / self.R_e) ** 2
-        dt = self.max_co * self.delta_min / u_max
+        dt = self.dt_at_courant(self.max_co)
         # A whole number of steps per write interval: writes and endTime land on steps.
         return self.write_interval / math.ceil(self.write_interval / dt)
+
+    def dt_at_courant(self, co: float) -> float:
+        """The time step of Courant number co at the peak speed over the smallest cell."""
+        u_max = U_PEAK_FACTOR * self.bulk_velocity * (self.R / self.R_e) ** 2
+        return co * self.delta_min / u_max
 
     @property
     def steps_estimate(self) -> int:

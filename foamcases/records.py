@@ -1,0 +1,49 @@
+"""A case's JSON records (case.json, run.json): a damaged one is named, not a traceback; a
+record is written whole or not at all (a temporary file renamed over it)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+
+class RecordError(ValueError):
+    """A record that cannot be read; the message names the file and what is wrong."""
+
+
+def read_record(path: Path) -> dict:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise RecordError(f"{path} is damaged (not UTF-8 text): restore it from a copy, or "
+                          "move it aside") from None
+    except OSError as exc:
+        raise RecordError(f"{path} cannot be read: {exc.strerror}") from None
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        where = (f" at line {exc.lineno}, column {exc.colno}"
+                 if isinstance(exc, json.JSONDecodeError) else "")
+        what = "empty" if not text.strip() else "not valid JSON"
+        raise RecordError(f"{path} is damaged ({what}{where}): restore it from a copy, or "
+                          "move it aside") from None
+    if not isinstance(data, dict):
+        raise RecordError(f"{path} is damaged (a JSON {type(data).__name__}, not an object): "
+                          "restore it from a copy, or move it aside")
+    return data
+
+
+def write_record(path: Path, data: dict) -> None:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with tmp.open("w") as fh:
+            fh.write(json.dumps(data, indent=2) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
