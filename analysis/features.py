@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import recirculation
+from . import featurefigures, recirculation, streamrotation
 from .readers import MissingData, read_full_field
 
-KEYS = ("recirculation",)
+KEYS = ("recirculation", "streamline_rotation")
 
 
 def _mean_field(case: Path, R: float, V_b: float):
@@ -57,6 +57,32 @@ def measure(case: Path, rec: dict, s: dict, notes: dict, why: dict, extra: dict,
     zones = recirculation.recirculation_zones(mesh, geo)
     s["recirculation"] = zones.as_dict()
     extra["recirculation"] = zones
+    planes = rec["planes_z_over_R"]
+    s["streamline_rotation"], extra["streamlines"] = _rotation(mesh, planes[0], planes[-1])
+
+
+def _rotation(mesh, z0: float, z6: float) -> tuple[dict, list[np.ndarray]]:
+    """Streamline rotation from z0 to z6, traced and from the azimuthal means."""
+    lines = streamrotation.trace(mesh, streamrotation.SEED_RADII, z0, z6)
+    sized = mesh.compute_cell_sizes(length=False, area=False, volume=True)
+    centres = np.asarray(mesh.cell_centers().points)
+    # one bin per layer of cells in z (blockMesh extrudes the O-grid along z); in r, bins of
+    # about the tiny mesh's radial cells (empty ones are filled along r)
+    z_edges = streamrotation.layer_edges(centres[:, 2], z0 - 0.5, z6 + 0.5)
+    r_mid, z_mid, mean = streamrotation.azimuthal_means(
+        centres, np.abs(sized.cell_data["Volume"]), mesh.cell_data["UMean"],
+        np.linspace(0.0, 1.0, 11), z_edges)
+    out = []
+    for r0, pts in zip(streamrotation.SEED_RADII, lines, strict=True):
+        if pts.shape[0] < 2:
+            rev, r_end, why = None, None, "no streamline from this seed (outside the mesh)"
+        else:
+            rev, r_end, why = streamrotation.revolutions_along(pts, z6)
+        prof, why_prof = streamrotation.profile_revolutions(r_mid, z_mid, mean, r0, z0, z6)
+        out.append(streamrotation.StreamlineRotation(
+            r0, rev, r_end, float(pts[:, 2].max()) if pts.size else z0, why, prof,
+            why_prof).as_dict())
+    return {"z_start": z0, "z_end": z6, "lines": out}, lines
 
 
 def sections(results, fmt: Callable[..., str]) -> list[str]:
@@ -82,12 +108,39 @@ def sections(results, fmt: Callable[..., str]) -> list[str]:
         lines.append(f"| {r.name} | total ({rc['small_zones']} zones under "
                      f"{fmt(rc['min_volume'])} not listed) | {fmt(rc['total_volume'])} "
                      "| | | | | |")
+    lines += ["", "## Streamline rotation", "",
+              "Revolutions about the axis of mean-flow streamlines from z_0 to z_6, seeded on "
+              "z_0 at y = 0, x = r (VTK's RK45 tracer through the 3-D mean field), and the "
+              "same from the azimuthal means (dtheta/dz = V_theta / (r V_z), dr/dz = "
+              "V_r / V_z).", "",
+              "| case | seed r | revolutions | r at z_6 | revolutions (azimuthal means) |",
+              "|---|---|---|---|---|"]
+    for r in results:
+        sr = r.summary.get("streamline_rotation")
+        if sr is None:
+            lines.append(f"| {r.name} | {fmt(None, why=r.why_null.get('streamline_rotation'))}"
+                         " | | | |")
+            continue
+        for ln in sr["lines"]:
+            lines.append(
+                f"| {r.name} | {fmt(ln['r_seed'])} | {fmt(ln['revolutions'], why=ln['reason'])}"
+                f" | {fmt(ln['r_end'], why='-' if ln['reason'] else None)} | "
+                f"{fmt(ln['revolutions_profile'], why=ln['reason_profile'])} |")
     return lines
 
 
 def draw(out: Path, results) -> list[tuple[str, str]]:
     """The feature measures' figures; (file name, caption) of each."""
-    return []
+    figs = []
+    traced = {r.name: r.extra["streamlines"] for r in results if "streamlines" in r.extra}
+    if traced:
+        z = next(r.summary["streamline_rotation"] for r in results if r.name in traced)
+        featurefigures.plot_streamline_rotation(out / "streamline_rotation.png", traced,
+                                                streamrotation.SEED_RADII,
+                                                (z["z_start"], z["z_end"]))
+        figs.append(("streamline_rotation.png", "Azimuth of the mean-flow streamlines from "
+                     "z_0 (revolutions) against z, by seed radius"))
+    return figs
 
 
 def compare(coarse, fine) -> dict:
@@ -96,4 +149,9 @@ def compare(coarse, fine) -> dict:
     a, b = coarse.summary.get("recirculation"), fine.summary.get("recirculation")
     if a and b:
         d["recirculation_volume_diff"] = a["total_volume"] - b["total_volume"]
+    a, b = coarse.summary.get("streamline_rotation"), fine.summary.get("streamline_rotation")
+    if a and b:
+        for la, lb in zip(a["lines"], b["lines"], strict=True):
+            if la["revolutions"] is not None and lb["revolutions"] is not None:
+                d[f"revolutions_diff_r{la['r_seed']:g}"] = la["revolutions"] - lb["revolutions"]
     return d
