@@ -11,6 +11,7 @@ A resumed run starts a new <t0> folder for the per-step series; they are concate
 from __future__ import annotations
 
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,6 +78,15 @@ def case_record(case: Path) -> dict:
     if not all(isinstance(rec.get(k), dict) for k in ("spec", "derived")):
         raise damaged(path, "no spec or derived section")
     return rec
+
+
+def fluid_volume(rec: dict) -> float:
+    """The fluid volume of a case from its case.json record: the inlet annulus (R to R_i,
+    height h), the cylinder from the piston to the head, and the exhaust pipe."""
+    sp, d = rec["spec"], rec["derived"]
+    R, h, R_i = sp["R"], d["h"], d["R_i"]
+    return math.pi * ((R_i**2 - R**2) * h + R**2 * (d["L_c"] - d["z_piston"])
+                      + sp["R_e"] ** 2 * sp["L_e"])
 
 
 def run_record(case: Path) -> dict | None:

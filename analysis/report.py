@@ -24,6 +24,7 @@ from .readers import (
     MissingData,
     case_record,
     damaged,
+    fluid_volume,
     latest_sample_time,
     read_line,
     read_plane,
@@ -77,6 +78,7 @@ def measure_case(case: Path, name: str | None = None, full_field: bool = True) -
         "model": spec["model"],
         "mesh": spec["mesh"] if spec.get("resolution") is None else "custom",
         "cells": der["cells"],
+        "fluid_volume": fluid_volume(rec),  # with cells, the mean cell size of a mesh
         "Re": spec["Re"],
         "S_d": der["S_d"],
         "planes_z_over_R": rec["planes_z_over_R"],
