@@ -58,7 +58,21 @@ def _is_study_run(d: Path) -> bool:
 
 
 def _is_hrsph_run(d: Path) -> bool:
-    return _json_key(d / RUN_MARKER, "tool") == "hrsph_ref"
+    try:
+        s = json.loads((d / RUN_MARKER).read_text())
+    except (OSError, ValueError):
+        return False
+    if not isinstance(s, dict):
+        return False
+    if "tool" in s:
+        return s["tool"] == "hrsph_ref"
+    # A summary without the key (hrsph_ref wrote none before it had one): a case's name, a
+    # status, and the parameters by group, the case's and the particle solver's or the
+    # spectral reference's.
+    p = s.get("parameters")
+    return (isinstance(s.get("case"), str) and isinstance(s.get("status"), str)
+            and isinstance(p, dict) and isinstance(p.get("case"), dict)
+            and (isinstance(p.get("solver"), dict) or isinstance(p.get("reference"), dict)))
 
 
 # Tool name -> (what its directory is called, the test that a directory is one).

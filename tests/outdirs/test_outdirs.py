@@ -96,3 +96,35 @@ def test_fresh_dir_empties_own_run(tmp_path):
     out = fresh_dir(d, "--out", "hrsph_ref", force=True)
     assert out == d.resolve() and out.is_dir() and not any(out.iterdir())
     assert os.listdir(tmp_path) == ["run"]
+
+
+def test_hrsph_summaries_without_the_tool_key_are_recognised_by_their_keys(tmp_path):
+    # hrsph_ref runs stored before summary.json had "tool": case, status, and parameters by
+    # group (the case's, and the solver's or the reference's)
+    def run_dir(name: str, summary: object) -> Path:
+        d = tmp_path / name
+        d.mkdir()
+        (d / "summary.json").write_text(summary if isinstance(summary, str)
+                                        else json.dumps(summary))
+        return d
+
+    sph = run_dir("sph", {"case": "cavity", "status": "completed",
+                          "parameters": {"case": {"n": 32}, "solver": {"filter": 1.0}}})
+    ref = run_dir("ref", {"case": "taylor-green-3d", "status": "interrupted",
+                          "parameters": {"case": {"n": 32}, "reference": {"cfl": 0.5}}})
+    assert made_by(sph) == made_by(ref) == "hrsph_ref"
+    not_runs = [
+        run_dir("report", {"cases": ["a"], "parameters": {"case": {}}}),  # another summary
+        run_dir("other", {"tool": "elsewhere", "case": "x", "status": "completed",
+                          "parameters": {"case": {}, "solver": {}}}),
+        run_dir("flat", {"case": "x", "status": "completed", "parameters": {"n": 32}}),
+        run_dir("cut", '{"case": "cavity", "status": "comp'),  # truncated
+        run_dir("list", "[1, 2]"),
+    ]
+    for d in not_runs:
+        assert made_by(d) is None, d.name
+        with pytest.raises(OutDirError, match="is not an hrsph_ref run"):
+            check_replaceable(d, "--out", "hrsph_ref", force=True)
+        assert (d / "summary.json").exists()
+    assert fresh_dir(sph, "--out", "hrsph_ref", force=True) == sph.resolve()
+    assert not any(sph.iterdir())
