@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -24,6 +25,20 @@ from foamcases.runner import run_case
 from foamcases.spec import CaseSpec
 
 RESULTS = Path(__file__).resolve().parent / "results"
+# An interrupted benchmark exits as a shell reports a process killed by the signal.
+INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+class Interrupted(KeyboardInterrupt):
+    def __init__(self, signum: int):
+        super().__init__(f"signal {signum}")
+        self.signum = signum
+
+
+def _interrupt(signum: int, _frame) -> None:
+    for s in INTERRUPTED:  # a second signal must not cut short the solver's stopping
+        signal.signal(s, signal.SIG_IGN)
+    raise Interrupted(signum)
 
 
 def main() -> None:
@@ -65,5 +80,20 @@ def main() -> None:
     shutil.rmtree(work, ignore_errors=True)
 
 
+def run() -> int:
+    """main, with SIGINT and SIGTERM stopping the case's solver (foamcases' runner does on
+    KeyboardInterrupt) and giving the exit codes 130 and 143."""
+    for s in INTERRUPTED:
+        signal.signal(s, _interrupt)
+    try:
+        main()
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"interrupted by {signal.Signals(signum).name}: no result written",
+              file=sys.stderr)
+        return INTERRUPTED[signum]
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(run())
