@@ -20,7 +20,7 @@ from .lock import LockError
 from .ranges import RANGES
 from .records import RecordError, read_record
 from .runner import RunError, has_results, latest_time, run_case
-from .spec import MODELS, PRESETS, CaseSpec, Resolution, SpecError
+from .spec import ALL_MODELS, PRESETS, CaseSpec, Resolution, SpecError
 
 FIELD_TYPES = {f.name: f.type for f in dataclasses.fields(CaseSpec)}
 
@@ -169,7 +169,7 @@ def parser() -> argparse.ArgumentParser:
     n = sub.add_parser("new", help="generate a case directory")
     n.add_argument("case_dir")
     n.add_argument("--opening", type=float, help="port opening in (0, 1] (default 1.0)")
-    n.add_argument("--model", choices=MODELS, help="LES model (default LDOEM)")
+    n.add_argument("--model", choices=ALL_MODELS, help="LES model (default LDOEM)")
     n.add_argument("--mesh", choices=PRESETS, help="mesh preset (default coarse)")
     n.add_argument("--resolution", help="explicit cells n_t,n_ra,n_rb,n_rc,n_zl,n_zp,n_zc,n_ze")
     n.add_argument("--np", type=int, help="MPI ranks (default 1)")

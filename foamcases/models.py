@@ -33,13 +33,26 @@ MODELS: dict[str, LESModel] = {
     ),
     "DOEM": LESModel(
         "DOEM",
+        "dynOneEqEddy",
+        "dynOneEqEddyCoeffs\n{\n    filter          simple;\n"
+        "    average         cells;         // arithmetic mean over cells\n"
+        "    MFactor         1;             // M = Delta (...)\n"
+        "    CeFormula       leastSquares;  // ce = <e m>/<m m>\n"
+        "    clipCk          off;\n    writeFields     true;\n}",
+        True,
+        "DOEM: dynamic one-equation model with coefficients averaged over the whole domain, "
+        "OpenFOAM 1.6 dynOneEqEddy (cell average, unclipped), project library",
+    ),
+    "DOEMvw": LESModel(
+        "DOEMvw",
         "dynamicGlobalKEqn",
         "dynamicGlobalKEqnCoeffs\n{\n    filter          simple;\n    filterRatio     2;\n"
         "    Ck              0.094;  // start and fallback only\n"
         "    Ce              1.048;  // start and fallback only\n    writeFields     true;\n}",
         True,
-        "DOEM: dynamic one-equation model, coefficients averaged over the whole domain "
-        "(as OpenFOAM 1.6 dynOneEqEddy), project library",
+        "DOEMvw: dynamic one-equation model, coefficients from volume-weighted domain means "
+        "(M = 2 Delta (...), Ce from the test-scale dissipation, Ck clipped at 0), "
+        "project library",
     ),
     "MSM": LESModel(
         "MSM",

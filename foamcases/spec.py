@@ -12,7 +12,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-MODELS = ("OEM", "DOEM", "LDOEM", "MSM")
+MODELS = ("OEM", "DOEM", "LDOEM", "MSM")  # the study's four (DOEM: OpenFOAM 1.6 dynOneEqEddy)
+# Every --model choice: the four and DOEMvw, the volume-weighted DOEM variant (foamcases/models.py).
+ALL_MODELS = MODELS + ("DOEMvw",)
 PRESETS = ("tiny", "coarse", "medium", "paper")
 
 # Planes and lines of SPEC A.6, in units of R.
@@ -176,8 +178,8 @@ class CaseSpec:
             raise SpecError(f"inlet_intensity must be in [0, 0.3], got {self.inlet_intensity!r}")
         if not (1.0e2 <= self.Re <= 1.0e7):
             raise SpecError(f"Re must be in [1e2, 1e7], got {self.Re!r}")
-        if self.model not in MODELS:
-            raise SpecError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
+        if self.model not in ALL_MODELS:
+            raise SpecError(f"model must be one of {', '.join(ALL_MODELS)}, got {self.model!r}")
         if self.resolution is None and self.mesh not in PRESETS:
             raise SpecError(f"mesh must be one of {', '.join(PRESETS)}, got {self.mesh!r}")
         if not (0.0 < self.max_co <= 5.0):

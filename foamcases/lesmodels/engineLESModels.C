@@ -27,7 +27,8 @@ License
 
 Description
     Instantiates the project's LES models for incompressible flow
-    (pisoFoam, pimpleFoam): dynamicGlobalKEqn (DOEM) and mixedScale (MSM).
+    (pisoFoam, pimpleFoam): dynOneEqEddy (DOEM, OpenFOAM 1.6's model),
+    dynamicGlobalKEqn (DOEMvw) and mixedScale (MSM).
     Load with  libs ("/abs/path/libengineLESModels.so");  in controlDict.
 
 \*---------------------------------------------------------------------------*/
@@ -41,5 +42,8 @@ makeLESModel(dynamicGlobalKEqn);
 
 #include "mixedScale.H"
 makeLESModel(mixedScale);
+
+#include "dynOneEqEddy.H"
+makeLESModel(dynOneEqEddy);
 
 // ************************************************************************* //

@@ -1,7 +1,7 @@
 """The project's LES models (libengineLESModels) in the real pisoFoam, on a tiny graded box.
 
-Each of kEqn (OEM), dynamicKEqn (LDOEM), dynamicGlobalKEqn (DOEM) and mixedScale (MSM) runs
-60 pisoFoam steps on the same case. The DOEM coefficient and the MSM eddy viscosity are then
+Each of kEqn (OEM), dynamicKEqn (LDOEM), dynamicGlobalKEqn (DOEMvw) and mixedScale (MSM) runs
+60 pisoFoam steps on the same case. The DOEMvw coefficient and the MSM eddy viscosity are then
 recomputed from the written fields by ofreference.py (an independent Python implementation of
 the mesh geometry, the simple filter and the Gauss gradient) and compared to 1e-6.
 """
@@ -28,7 +28,7 @@ pytestmark = pytest.mark.openfoam
 
 # The case: a 2 x 1 x 1 box, inlet at x = 0, outlet at x = 2, walls elsewhere, graded in all
 # three directions (so cell volumes differ by a factor 15 and the volume weighting of the
-# DOEM mean matters), started from a uniform stream plus random divergence-free Fourier modes
+# DOEMvw mean matters), started from a uniform stream plus random divergence-free Fourier modes
 # so that the test-filter quantities are far from zero after a few dozen steps.
 LX, LY, LZ = 2.0, 1.0, 1.0
 CELLS = (24, 12, 12)  # 3456 cells
@@ -349,7 +349,8 @@ def test_model_runs_50_steps_with_finite_fields(runs: dict[str, Run], model: str
 
 
 # ---------------------------------------------------------------------------------------------
-# DOEM: one coefficient per time step, equal to the least-squares value recomputed in Python
+# DOEMvw: one coefficient per time step, equal to the least-squares value recomputed in Python
+# (OpenFOAM 1.6's DOEM, dynOneEqEddy, is tested in test_doem.py)
 
 
 def test_doem_coefficient_uniform_and_equal_to_reference(
