@@ -90,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
+        for s in INTERRUPTED:  # a later signal must not turn the exit into a traceback
+            signal.signal(s, signal.SIG_IGN)
         signum = getattr(exc, "signum", signal.SIGINT)
         print(f"interrupted: nothing written to {a.out}", file=sys.stderr)
         return INTERRUPTED[signum]

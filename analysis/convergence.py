@@ -160,8 +160,8 @@ def triplet(h: tuple[float, float, float], phi: tuple[float | None, ...],
             se = math.hypot(sem[a], sem[b])
             if abs(e) <= se:
                 return Triplet(**base, status="not resolved by sampling",
-                               reason=f"|phi_{b + 1} - phi_{a + 1}| = {abs(e):.3g} is within "
-                               f"its standard error {se:.3g}")
+                               reason=f"phi_{b + 1} - phi_{a + 1} = {e:.3g} is within its "
+                               f"standard error {se:.3g}")
     if e21 == 0.0 or e32 == 0.0:
         return Triplet(**base, status="undefined",
                        reason="two levels give the same value: no order")
@@ -183,7 +183,7 @@ def triplet(h: tuple[float, float, float], phi: tuple[float | None, ...],
         flags += ("oscillatory convergence (the differences change sign)",)
         g_range = 3.0 * (max(phi1, phi2, phi3) - min(phi1, phi2, phi3)) / abs(phi1)
         if g_range > g:
-            notes.append("GCI from the data range, 3 max|phi_i - phi_j| / |phi_1|")
+            notes.append("GCI from the data range, 3 (max - min of phi) / abs(phi_1)")
         g = max(g, g_range)
     ext = extrapolated(phi1, phi2, r21, p)
     base["flags"] = flags

@@ -212,3 +212,15 @@ def test_committed_coarse_ladder():
     # no separation zone on n = 10: undefined
     sep = res["measures"]["separation_length_over_R"]["triplets"][0]
     assert sep["status"] == "undefined" and "level 3: no separation zone" == sep["reason"]
+
+
+@pytest.mark.skipif(not all((RUNS / n / "summary.json").exists() for n in LADDER),
+                    reason="the coarse ladder is not committed")
+def test_docs_example_is_what_the_committed_ladder_gives():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "make_convergence.py"
+    spec = importlib.util.spec_from_file_location("make_convergence", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.main(["--check"]) == 0
