@@ -64,6 +64,7 @@ def cmd_new(a: argparse.Namespace) -> int:
         "opening": a.opening, "model": a.model, "mesh": a.mesh, "np": a.np, "Re": a.re,
         "T_1": a.t1, "T_2": a.t2, "max_co": a.max_co, "dt": a.dt,
         "inlet_intensity": a.intensity, "write_interval_T": a.write_interval,
+        "plane_series_T": a.plane_series, "wall_stats": True if a.wall_stats else None,
     }
     kw = {k: v for k, v in kw.items() if v is not None}
     kw.update(_parse_set(a.set or []))
@@ -180,6 +181,10 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("--dt", type=float, help="time step in t units (default: from --max-co)")
     n.add_argument("--intensity", type=float, help="inlet turbulence intensity (default 0)")
     n.add_argument("--write-interval", type=float, help="write interval in T units (default 1)")
+    n.add_argument("--wall-stats", action="store_true",
+                   help="wallShearStress and yPlus every step, averaged from T_1")
+    n.add_argument("--plane-series", type=float, metavar="T",
+                   help="write the planes z_1 and z_3 every T (T units) from T_1")
     n.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="any other CaseSpec parameter, e.g. --set L_e=6")
     n.add_argument("--map-from", metavar="SRC_CASE",

@@ -87,8 +87,10 @@ def _vec(*c: float) -> str:
 SAMPLE_FIELDS = "U UMean UPrime2Mean p pMean nut nutMean k kMean"
 
 
-def _average_fields() -> str:
+def _average_fields(spec: CaseSpec | None = None) -> str:
     names = [("U", True), ("p", True), ("nut", False), ("k", False)]
+    if spec is not None and spec.wall_stats:
+        names += [("wallShearStress", False), ("yPlus", False)]
     return "\n".join(
         f"            {n} {{ mean on; prime2Mean {'on' if p2 else 'off'}; base time; }}"
         for n, p2 in names
@@ -113,6 +115,61 @@ def plane_dicts(spec: CaseSpec) -> str:
         "                interpolate false;\n            }"
     )
     return "\n".join(out)
+
+
+# Wall shear stress and y+ of the first cells of every wall patch, every step (so that
+# fieldAverage can average them; it runs after them, being listed after them). Each is one
+# boundary field: about 1 % more time per step on tiny and 1-2 % more disk per write.
+WALL_FUNCTIONS = """
+    // Wall shear stress and y+ on every wall patch, every step (averaged by fieldAverage).
+    wallShearStress
+    {
+        type            wallShearStress;
+        libs            ("libfieldFunctionObjects.so");
+        executeControl  timeStep;
+        writeControl    writeTime;
+        log             false;
+    }
+    yPlus
+    {
+        type            yPlus;
+        libs            ("libfieldFunctionObjects.so");
+        executeControl  timeStep;
+        writeControl    writeTime;
+        log             false;
+    }
+"""
+
+
+def wall_functions(spec: CaseSpec) -> str:
+    return WALL_FUNCTIONS if spec.wall_stats else ""
+
+
+def plane_series(spec: CaseSpec) -> str:
+    """The planes z_1 and z_3 with the instantaneous U every plane_series_T from T_1, in
+    postProcessing/planeSeries/<t>/ (vortex-core motion and POD); empty when off."""
+    if spec.plane_series_T is None:
+        return ""
+    body = []
+    for k in (1, 3):
+        z = PLANES_Z_OVER_R[k] * spec.R + PLANE_OFFSET * spec.R
+        body.append(
+            f"            z{k}\n            {{\n                type cuttingPlane;\n"
+            f"                planeType pointAndNormal;\n"
+            f"                pointAndNormalDict {{ point ({_vec(0, 0, z)}); normal (0 0 1); }}\n"
+            f"                interpolate false;\n            }}")
+    interval = spec.plane_series_T * spec.t_scale
+    return (
+        f"\n    // z_1 and z_3 every {spec.plane_series_T:g} in T from T_1 (vortex-core motion,"
+        " POD)."
+        "\n    planeSeries\n    {\n        type            surfaces;\n"
+        '        libs            ("libsampling.so");\n'
+        f"        timeStart       {spec.start_average:.10g};\n"
+        "        writeControl    runTime;\n"
+        f"        writeInterval   {interval:.10g};\n"
+        "        surfaceFormat   vtk;\n        interpolationScheme cellPoint;\n"
+        "        fields          (U);\n        surfaces\n        (\n"
+        + "\n".join(body) + "\n        );\n    }")
 
 
 def line_dicts(spec: CaseSpec) -> str:
@@ -197,7 +254,9 @@ def template_values(spec: CaseSpec, case_name: str, t_start: float = 0.0) -> dic
         "max_co": spec.max_co,
         "libs": libs,
         "start_average": f"{spec.start_average:.10g}",
-        "average_fields": _average_fields(),
+        "average_fields": _average_fields(spec),
+        "wall_functions": wall_functions(spec),
+        "plane_series": plane_series(spec),
         "monitor": _vec(*(c * spec.R for c in MONITOR_OVER_R)),
         "sample_fields": SAMPLE_FIELDS,
         "planes": plane_dicts(spec),

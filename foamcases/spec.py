@@ -135,6 +135,12 @@ class CaseSpec:
     dt: float | None = None  # fixed time step (t units); None: from max_co (dt_initial)
     write_interval_T: float = 1.0  # time between written fields, in T units
     np: int = 1
+    # Extra samples for the flow-feature measures (docs/measures.md), off by default:
+    # wallShearStress and yPlus every step, averaged from T_1 like U ...
+    wall_stats: bool = False
+    # ... and the planes z_1 and z_3 every plane_series_T (in T) from T_1 (vortex-core motion,
+    # POD); None: not written
+    plane_series_T: float | None = None
 
     def __post_init__(self) -> None:
         self._validate()
@@ -149,8 +155,10 @@ class CaseSpec:
                 raise SpecError(f"{name} must be a positive finite number, got {v!r}")
 
         for name in ("R", "L_c", "R_e", "L_e", "V_b", "Re", "V_r_i", "h", "R_i", "max_co",
-                     "dt", "write_interval_T", "S_d_target"):
+                     "dt", "write_interval_T", "S_d_target", "plane_series_T"):
             positive(name)
+        if not isinstance(self.wall_stats, bool):
+            raise SpecError(f"wall_stats must be true or false, got {self.wall_stats!r}")
         # Before any comparison: nan compares false with every bound.
         for name in ("opening", "core_fraction", "V_theta_i", "inlet_intensity", "T_1", "T_2"):
             v = getattr(self, name)

@@ -27,15 +27,24 @@ from .plan import NP, Run, plan
 
 STUDY = Path(__file__).resolve().parent
 LOG_TAIL = 60
+# The extra samples of the flow-feature measures (docs/measures.md), for every study case
+# from its start; they leave the flow as it is, so a case written without them resumes.
+SAMPLING = {"wall_stats": True, "plane_series_T": 0.02}
 MONITOR_ROWS = 2000
 
 
 def spec_of(run: Run) -> CaseSpec:
     base = CaseSpec(opening=run.opening, model=run.model, mesh=run.mesh, np=NP, T_1=run.T_1,
-                    T_2=run.T_2, max_co=run.max_co, write_interval_T=run.write_T)
+                    T_2=run.T_2, max_co=run.max_co, write_interval_T=run.write_T,
+                    **SAMPLING)
     if run.scale == PRESET_SCALE[run.mesh]:
         return base
     return dataclasses.replace(base, resolution=Resolution.from_scale(run.scale, base))
+
+
+def _same_flow(a: CaseSpec, b: CaseSpec) -> bool:
+    """Equal but for the extra samples (SAMPLING)."""
+    return dataclasses.replace(a, **{k: getattr(b, k) for k in SAMPLING}) == b
 
 
 def done(out: Path) -> bool:
@@ -98,7 +107,7 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None
     if case.exists() and any(case.iterdir()):
         rec = json.loads((case / "case.json").read_text()) if (case / "case.json").exists() \
             else None
-        same = rec is not None and CaseSpec.from_dict(rec["spec"]) == spec and \
+        same = rec is not None and _same_flow(CaseSpec.from_dict(rec["spec"]), spec) and \
             _same_source(rec.get("init_from"), init)
         if same and not force:
             resume = True  # an interrupted (or finished, not yet analysed) run: continue it
