@@ -5,8 +5,9 @@
     python benchmarks/hrsph_hardcases.py isotropic  # isotropic turbulence, DNS and Smagorinsky
     python benchmarks/hrsph_hardcases.py STUDY --only LABEL[,LABEL]   # some runs of a study
 
-Each run goes into runs/hardcases/LABEL (a completed run with the same parameters is reused,
-so a killed study resumes); after each run its row is added to
+Each run goes into runs/hardcases/LABEL (a completed or unstable run with the same parameters
+is reused; an interrupted or killed one with them resumes from its checkpoint; an earlier run
+of other parameters is replaced); after each run its row is added to
 benchmarks/results/hrsph_hard_STUDY.json and the tables in hrsph_hard_report.md are rewritten.
 Every row carries the wall time and a verdict.
 """
@@ -45,31 +46,30 @@ def _run(label: str, case_name: str, cp: dict, kind: str, np_: dict | None = Non
     nump = SolverParams(**(np_ or {})) if kind == "sph" else ReferenceParams(**(np_ or {}))
     want = {"case": dataclasses.asdict(cpo),
             ("solver" if kind == "sph" else "reference"): dataclasses.asdict(nump)}
-    old = out / "summary.json"
-    if old.exists():
-        s = json.loads(old.read_text())
-        if output.same_parameters(s["parameters"], want) and s["status"] != "interrupted":
-            print(f"[{label}] reused ({s['status']})", flush=True)
-            return s
-    # A run killed part-way (the end of a session) left a checkpoint but no summary: if it
-    # is this run's, continue it rather than start over.
+    s = output.read_summary(out / "summary.json")
+    if (s is not None and s.get("status") in ("completed", "unstable")
+            and output.same_parameters(s.get("parameters", {}), want)):
+        print(f"[{label}] reused ({s['status']})", flush=True)
+        return s
+    # A run killed part-way (the end of a session) left a checkpoint and a "running",
+    # "interrupted" or no summary: if it is this run's, continue it rather than start over.
+    # Otherwise --force's rule: only an hrsph_ref run is replaced.
     resume = output.can_resume(out, want)
-    if out.exists() and not resume:
-        shutil.rmtree(out)
     print(f"[{label}] {kind} {case_name} {cp} {np_ or {}}"
           + (" resumed" if resume else "") + " ...", flush=True)
     t0 = time.perf_counter()
     if kind == "sph":
-        s = solver.run(case, cpo, nump, out, progress=True, resume=resume)
+        s = solver.run(case, cpo, nump, out, progress=True, resume=resume, force=not resume)
     else:
-        s = run_reference(case, cpo, nump, out, progress=True, resume=resume)
+        s = run_reference(case, cpo, nump, out, progress=True, resume=resume,
+                          force=not resume)
     print(f"[{label}] {s['status']} in {time.perf_counter() - t0:.0f} s "
           f"{s.get('verdict', '')}", flush=True)
     if s["status"] == "interrupted":
         # not a result: no row for it; the checkpoint stays and the same command resumes
-        sys.exit(f"[{label}] interrupted at t = {s.get('t', float('nan')):.4g}; "
-                 "run the same command to resume")
-    return s
+        print(f"[{label}] interrupted at t = {s.get('t', float('nan')):.4g}; run the same "
+              "command to resume", file=sys.stderr, flush=True)
+    return process.stop_if_interrupted(s)
 
 
 def _series(label: str, name: str = "energy.csv") -> dict[str, np.ndarray]:
@@ -455,9 +455,13 @@ def main(argv: list[str] | None = None) -> int:
                    help="threads per run (default: all cores; results agree to round-off)")
     a = p.parse_args(argv)
     only = set(a.only.split(",")) if a.only else None
-    with process.long_run(), threads.use_threads(a.threads):  # kill -TERM: checkpoint, stop
-        {"dsl": dsl, "tg3d": tg3d, "isotropic": isotropic}[a.study](only)
-    return 0
+
+    def body() -> None:
+        with threads.use_threads(a.threads):
+            {"dsl": dsl, "tg3d": tg3d, "isotropic": isotropic}[a.study](only)
+
+    # SIGINT, SIGTERM: the run's checkpoint and summary, then exit 130 or 143
+    return process.main_exit(body)
 
 
 if __name__ == "__main__":

@@ -75,4 +75,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from hrsph_ref import process
+
+    # SIGINT, SIGTERM: the child runs stop with the parent; exit 130 or 143, no table written
+    sys.exit(process.main_exit(main))

@@ -14,13 +14,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import shutil
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from hrsph_ref import output, threads
+from hrsph_ref import output, process, threads
 from hrsph_ref.cases import CASES
 from hrsph_ref.params import SolverParams
 from hrsph_ref.solver import run
@@ -108,14 +108,15 @@ def run_sections(sections: list[str], quick: bool) -> Path:
             case = CASES[case_name]
             rd = out_dir / "hrsph_penal_runs" / name
             cp, sp = case.params(**kw), SolverParams()
-            # a run killed part-way (the end of a session) continues from its checkpoint
+            # a run killed part-way (the end of a session) continues from its checkpoint; an
+            # earlier run of other parameters is replaced (an hrsph_ref run only: --force)
             resume = output.can_resume(rd, {"case": dataclasses.asdict(cp),
                                             "solver": dataclasses.asdict(sp)})
-            if rd.exists() and not resume:
-                shutil.rmtree(rd)
             print(f"{name}: {'resumed' if resume else 'started'}", flush=True)
             t0 = time.perf_counter()
-            s = run(case, cp, sp, rd, progress=True, resume=resume)
+            s = run(case, cp, sp, rd, progress=True, resume=resume, force=not resume)
+            # interrupted: not a result; its checkpoint stays for the same command to resume
+            process.stop_if_interrupted(s)
             s["wall_seconds_total"] = time.perf_counter() - t0
             (rd / "checkpoint.npz").unlink(missing_ok=True)  # keep results, not the state
             _thin(rd / "timeseries.csv")
@@ -296,4 +297,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # SIGINT, SIGTERM: the run's checkpoint and summary, then exit 130 or 143
+    sys.exit(process.main_exit(main))

@@ -38,7 +38,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from hrsph_ref import interpolation as interp  # noqa: E402
-from hrsph_ref import solver  # noqa: E402
+from hrsph_ref import process, solver  # noqa: E402
 from hrsph_ref.cases import get_case  # noqa: E402
 from hrsph_ref.diagnostics import fitted_order, observed_order  # noqa: E402
 from hrsph_ref.params import SolverParams  # noqa: E402
@@ -50,10 +50,16 @@ SECTIONS = ("convergence", "reynolds", "throughput", "memory", "pysph")
 # ----------------------------------------------------------------------------- helpers
 
 
+def run_solver(*args, **kw) -> dict:
+    """solver.run; a run stopped by SIGINT or SIGTERM stops the benchmark (exit 130, 143)
+    before its section's rows are stored."""
+    return process.stop_if_interrupted(solver.run(*args, **kw))
+
+
 def run_tg2d(n: int, re: float = 100.0, t_end: float | None = None, **solver_kw) -> dict:
     case = get_case("taylor-green-2d")
     with tempfile.TemporaryDirectory() as tmp:
-        s = solver.run(case, case.params(n=n, re=re, t_end=t_end), SolverParams(**solver_kw),
+        s = run_solver(case, case.params(n=n, re=re, t_end=t_end), SolverParams(**solver_kw),
                        tmp, progress=False)
     return s
 
@@ -101,11 +107,11 @@ def convergence(quick: bool) -> None:
     rows.append(tg_row(run_tg2d(64, acoustic_cfl=0.4), 64, "dt/2 (acoustic_cfl 0.4)"))
     case = get_case("taylor-green-2d")
     with tempfile.TemporaryDirectory() as tmp:
-        s = solver.run(case, case.params(n=64, ma=0.05), SolverParams(), tmp, progress=False)
+        s = run_solver(case, case.params(n=64, ma=0.05), SolverParams(), tmp, progress=False)
     rows.append(tg_row(s, 64, "Ma 0.05"))
     if not quick:  # the compressibility floor: Ma halved at 128^2, no filter
         with tempfile.TemporaryDirectory() as tmp:
-            s = solver.run(case, case.params(n=128, ma=0.05), SolverParams(filter=0.0), tmp,
+            s = run_solver(case, case.params(n=128, ma=0.05), SolverParams(filter=0.0), tmp,
                            progress=False)
         rows.append(tg_row(s, 128, "Ma 0.05, filter 0"))
     rows.append(tg_row(run_tg2d(64, remesh_every=2), 64, "remesh every 2 steps"))
@@ -280,7 +286,7 @@ def throughput(quick: bool) -> None:
             steps = 40 if dim == 2 else 8
             dt_est = 0.8 * (case.physics(case.params(n=n)).h) / 10.0
             with tempfile.TemporaryDirectory() as tmp:
-                s = solver.run(case, case.params(n=n, t_end=steps * dt_est),
+                s = run_solver(case, case.params(n=n, t_end=steps * dt_est),
                                SolverParams(backend=backend), tmp, progress=False)
             rows.append({"kind": "full step", "dim": dim, "n": n, "particles": n**dim,
                          "what": f"full RK3 step + remesh ({backend})", "steps": s["steps"],
@@ -569,4 +575,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(process.main_exit(main))

@@ -12,12 +12,13 @@ not help). Writes benchmarks/results/hrsph_tg3d_fd4_probe.md.
 from __future__ import annotations
 
 import contextlib
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from hrsph_ref import equations, solver
+from hrsph_ref import equations, process, solver
 from hrsph_ref import operators as op
 from hrsph_ref.cases import get_case
 from hrsph_ref.params import SolverParams
@@ -81,8 +82,10 @@ def main() -> None:
     for label, filt, acfl in PROBES:
         out = RUNS / label
         t0 = time.perf_counter()
-        s = solver.run(case, case.params(n=32, re=1600.0, t_end=2.5),
-                       SolverParams(filter=filt, acoustic_cfl=acfl), out, progress=False)
+        # its own run of before is replaced (an hrsph_ref run only); a signal stops the probe
+        s = process.stop_if_interrupted(solver.run(
+            case, case.params(n=32, re=1600.0, t_end=2.5),
+            SolverParams(filter=filt, acoustic_cfl=acfl), out, progress=False, force=True))
         wall = time.perf_counter() - t0
         r4 = _ratios(out / "energy.csv", ref)
         second = RUNS / SECOND_ORDER[label] / "energy.csv"
@@ -94,4 +97,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(process.main_exit(main))

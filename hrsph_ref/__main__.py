@@ -2,20 +2,26 @@
 
 Options come from the fields of the case's Params dataclass and of SolverParams, so a new
 parameter needs no change here. New subcommands (`reference`) add one parser in ``_parser``.
+
+Exit codes: 0 completed, 1 the run could not write its files (a full disk), 2 bad input or
+an --out it may not write (refused before anything is written), 3 unstable, 128 + the signal
+when SIGINT (130) or SIGTERM (143) stopped it.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import signal
 import sys
 from pathlib import Path
 from typing import Any
 
-from . import output, process, threads
+from . import output, process, rundir, threads
 from .cases import CASES, Case
 from .params import SolverParams
 
+EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 # Results of the penalised cases printed after a run (summary.json has them all).
 PENALISED_KEYS = ("linf_end", "wall_shift_cells_end", "drag_x", "drag_coefficient",
@@ -34,17 +40,35 @@ def _field_type(f: dataclasses.Field):
     raise TypeError(f"no command-line type for field {f.name}: {ann}")
 
 
+# Parameters whose option would take a name of the command's own (--force replaces --out):
+# the option is renamed, the parameter (and so a stored run's) keeps its name.
+OPTION_NAMES = {"force": "body-force"}
+
+
+def _option(name: str) -> str:
+    return "--" + OPTION_NAMES.get(name, name.replace("_", "-"))
+
+
 def _add_fields(parser: argparse.ArgumentParser, cls: type, title: str) -> None:
     group = parser.add_argument_group(title)
     for f in dataclasses.fields(cls):
         default = f.default
         group.add_argument(
-            "--" + f.name.replace("_", "-"),
+            _option(f.name),
             dest=f.name,
             type=_field_type(f),
             default=argparse.SUPPRESS,  # so that --resume knows what was given
             help=f"{f.metadata.get('help', '')} (default: {default})",
         )
+
+
+def _add_out(c: argparse.ArgumentParser, resume_help: str) -> None:
+    c.add_argument("--out", type=Path, required=True,
+                   help="run directory (created; an existing one needs --force or --resume)")
+    how = c.add_mutually_exclusive_group()
+    how.add_argument("--resume", action="store_true", help=resume_help)
+    how.add_argument("--force", action="store_true", dest="replace",
+                     help="replace --out if it is an earlier hrsph_ref run (nothing else)")
 
 
 def _add_threads(c: argparse.ArgumentParser) -> None:
@@ -67,9 +91,8 @@ def _parser() -> argparse.ArgumentParser:
         c = cases.add_parser(case.name, help=case.summary, description=case.summary)
         _add_fields(c, case.params, "case parameters")
         _add_fields(c, SolverParams, "numerics")
-        c.add_argument("--out", type=Path, required=True, help="run directory (created)")
-        c.add_argument("--resume", action="store_true",
-                       help="continue from RUN_DIR/checkpoint.npz (may change --t-end)")
+        _add_out(c, "continue from RUN_DIR/checkpoint.npz (may change --t-end, not to before "
+                 "the checkpoint)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
         _add_threads(c)
     # The spectral reference: the same case options and files; its own numerics.
@@ -84,10 +107,8 @@ def _parser() -> argparse.ArgumentParser:
         c = rcases.add_parser(case.name, help=case.summary, description=case.summary)
         _add_fields(c, case.params, "case parameters")
         _add_fields(c, ReferenceParams, "numerics of the reference")
-        c.add_argument("--out", type=Path, required=True, help="run directory (created)")
-        c.add_argument("--resume", action="store_true",
-                       help="continue an interrupted run from RUN_DIR/checkpoint.npz (written "
-                       "every 5 min; the same options)")
+        _add_out(c, "continue an interrupted run from RUN_DIR/checkpoint.npz (written every "
+                 "5 min; the same options)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
         _add_threads(c)
     sub.add_parser("list", help="cases, their parameters and defaults")
@@ -111,7 +132,7 @@ def _split(case: Case, given: dict[str, Any], base: dict[str, dict[str, Any]] | 
 def _list() -> None:
     def show(cls: type) -> None:
         for f in dataclasses.fields(cls):
-            print(f"    --{f.name.replace('_', '-'):20s} {f.default!s:8s} {f.metadata['help']}")
+            print(f"    {_option(f.name):22s} {f.default!s:8s} {f.metadata['help']}")
 
     print("cases:")
     for case in CASES.values():
@@ -130,20 +151,18 @@ def _print_measures(s: dict[str, Any]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .solver import run  # numba compiles or loads its cache on import: only when running
+    from .solver import run, stored_run  # numba compiles or loads its cache on import
 
     case = CASES[args.case]
-    given = {k: v for k, v in vars(args).items()
-             if k not in ("command", "case", "out", "resume", "quiet", "threads")}
+    given = {k: v for k, v in vars(args).items() if k not in OWN_OPTIONS}
     base = None
     if args.resume:
-        path = args.out / output.CHECKPOINT
-        if not path.exists():
-            raise ValueError(f"resume: there is no checkpoint {path}")
-        base = output.load_checkpoint(path)[1]["parameters"]
+        rundir.check(args.out, resume=True, force=False)
+        base = stored_run(args.out, case)["parameters"]
     cp, sp = _split(case, given, base)
     with threads.use_threads(args.threads):
-        s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet)
+        s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet,
+                force=args.replace)
     pps = s["particle_steps_per_second"]
     print(f"{s['case']}: {s['status']} at t = {s['t']:.6g} after {s['steps']} steps, "
           f"{s['wall_seconds']:.1f} s wall"
@@ -155,20 +174,39 @@ def _run(args: argparse.Namespace) -> int:
         print(f"unstable: {s['reason']}; last good checkpoint at t = {s['last_checkpoint_t']:.6g}"
               f" in {args.out / output.CHECKPOINT}", file=sys.stderr)
         return EXIT_UNSTABLE
-    return 0
+    return _stopped(args, s)
+
+
+# Options of the command itself, not parameters of the run.
+OWN_OPTIONS = ("command", "case", "out", "resume", "replace", "quiet", "threads")
+
+
+def _stopped(args: argparse.Namespace, s: dict[str, Any]) -> int:
+    """The exit code of a run that ended completed, interrupted or failed, with a line on
+    stderr for the last two."""
+    if s["status"] == "failed":
+        print(f"failed: {s['reason']}; the last good checkpoint is kept in "
+              f"{args.out / output.CHECKPOINT}", file=sys.stderr)
+        return EXIT_FAILED
+    if s["status"] == "interrupted":
+        print(f"{s['reason']} at t = {s['t']:.6g}: checkpoint and summary written; continue "
+              f"with `python -m hrsph_ref {args.command} {args.case} --resume --out "
+              f"{args.out}`", file=sys.stderr)
+        return 128 + (process.stop_signal() or signal.SIGINT)
+    return process.exit_code(0)  # a signal during the final writes: they ended first
 
 
 def _reference(args: argparse.Namespace) -> int:
     from .reference.run import ReferenceParams, run_reference
 
     case = CASES[args.case]
-    given = {k: v for k, v in vars(args).items()
-             if k not in ("command", "case", "out", "quiet", "resume", "threads")}
+    given = {k: v for k, v in vars(args).items() if k not in OWN_OPTIONS}
     case_names = {f.name for f in dataclasses.fields(case.params)}
     cp = case.params(**{k: v for k, v in given.items() if k in case_names})
     rp = ReferenceParams(**{k: v for k, v in given.items() if k not in case_names})
     with threads.use_threads(args.threads):
-        s = run_reference(case, cp, rp, args.out, progress=not args.quiet, resume=args.resume)
+        s = run_reference(case, cp, rp, args.out, progress=not args.quiet, resume=args.resume,
+                          force=args.replace)
     print(f"{s['case']} (spectral reference): {s['status']} at t = {s['t']:.6g} after "
           f"{s['steps']} steps, {s['wall_seconds']:.1f} s wall")
     _print_measures(s)
@@ -176,7 +214,7 @@ def _reference(args: argparse.Namespace) -> int:
     if s["status"] == "unstable":
         print(f"unstable: {s['reason']}", file=sys.stderr)
         return EXIT_UNSTABLE
-    return 0
+    return _stopped(args, s)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -187,9 +225,17 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with process.long_run():
             return _reference(args) if args.command == "reference" else _run(args)
-    except ValueError as err:  # bad input: a message, not a traceback
+    except (ValueError, rundir.LockError) as err:  # bad input: a message, not a traceback
         print(f"error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt as err:  # a signal outside the step loop
+        print(f"error: {process.reason(err)} outside the step loop; {args.out} keeps what "
+              "the run wrote", file=sys.stderr)
+        return 128 + process.signal_of(err)
+    except OSError as err:  # a full disk, say (the run's summary says so if it still fit)
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Files of a run directory: CSV time series, summary.json and checkpoints.
 
-Writes are atomic (temporary file, then rename), so an interrupted run never leaves a
-half-written checkpoint in place of the last good one.
+Writes are atomic (temporary file, then rename), so an interrupted run or a full disk never
+leaves a half-written checkpoint in place of the last good one, nor its temporary file.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,10 +20,18 @@ CHECKPOINT = "checkpoint.npz"
 SUMMARY = "summary.json"
 
 
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be read (truncated, empty, not one)."""
+
+
 def _atomic(path: Path, write) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def write_csv(path: Path, columns: Mapping[str, Sequence], names: Sequence[str] | None = None):
@@ -77,11 +86,41 @@ def save_checkpoint(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[
     _atomic(Path(path), write)
 
 
+def _load(path: Path, arrays: bool) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            out = {k: data[k] for k in data.files if k != "__meta__"} if arrays else {}
+            meta = json.loads(str(data["__meta__"]))
+        if not isinstance(meta, dict):
+            raise ValueError("its header is not a JSON object")
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+        size = path.stat().st_size if path.exists() else 0
+        raise CheckpointError(
+            f"checkpoint {path} cannot be read ({size} bytes; {type(err).__name__}: {err}): "
+            "it is left as it is; restore it from a copy, or start the run over with --force "
+            "(which replaces the whole directory)") from None
+    return out, meta
+
+
 def load_checkpoint(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    with np.load(path, allow_pickle=False) as data:
-        arrays = {k: data[k] for k in data.files if k != "__meta__"}
-        meta = json.loads(str(data["__meta__"]))
-    return arrays, meta
+    """Arrays and header of a checkpoint; CheckpointError, naming it, if it is unreadable."""
+    return _load(Path(path), arrays=True)
+
+
+def load_meta(path: Path) -> dict[str, Any]:
+    """A checkpoint's header alone (the arrays are not read)."""
+    return _load(Path(path), arrays=False)[1]
+
+
+def read_summary(path: Path) -> dict[str, Any] | None:
+    """A summary.json's content, or None if it is missing or unreadable (truncated)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
 
 
 def stored_value(stored: Mapping[str, Any], group: str, key: str) -> Any:
@@ -122,11 +161,13 @@ def same_parameters(stored: Mapping[str, Any], now: Mapping[str, Any]) -> bool:
 
 
 def can_resume(out: Path, parameters: Mapping[str, Any]) -> bool:
-    """Whether the run directory holds an unfinished run (a checkpoint, and no summary or an
-    "interrupted" one) with exactly these parameters, so that it can continue."""
-    ckpt, summary = out / CHECKPOINT, out / "summary.json"
+    """Whether the run directory holds an unfinished run (a checkpoint, and a summary that is
+    missing, unreadable, "interrupted" or "running": a killed run's) with exactly these
+    parameters, so that it can continue. An unreadable checkpoint raises CheckpointError."""
+    ckpt, summary = out / CHECKPOINT, out / SUMMARY
     if not ckpt.exists():
         return False
-    if summary.exists() and json.loads(summary.read_text()).get("status") != "interrupted":
+    s = read_summary(summary) if summary.exists() else None
+    if s is not None and s.get("status") not in ("interrupted", "running"):
         return False
-    return same_parameters(load_checkpoint(ckpt)[1].get("parameters", {}), parameters)
+    return same_parameters(load_meta(ckpt).get("parameters", {}), parameters)

@@ -8,6 +8,7 @@ After the step the particles are remeshed with M'4 (every step by default).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -19,15 +20,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import diagnostics, output
+from . import diagnostics, output, process, rundir
 from . import operators as op
 from . import timestep as ts
 from .cases.base import Case, Snapshot, run_verdict
 from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
 from .integrators import get_integrator
 from .interpolation import kernel_threads, m2p, node_positions, p2m, remesh
-from .params import Physics, SolverParams
+from .params import MIN_N, Physics, SolverParams
 from .progress import bar as progress_bar
+from .resources import check_memory
 
 Array = NDArray[np.float64]
 # Parameters a resumed run may change; everything else must match the checkpoint.
@@ -242,18 +244,35 @@ def _checkpoint(out: Path, case: Case, cp: Any, sp: SolverParams, state: State, 
     run.last_checkpoint_t = state.t
 
 
-def _resume(out: Path, case: Case, cp: Any, sp: SolverParams) -> tuple[State, Run]:
-    path = out / output.CHECKPOINT
+def stored_run(out: Path | str, case: Case) -> dict[str, Any]:
+    """The header of the checkpoint in out, if it is a particle run's of this case;
+    ValueError naming the checkpoint otherwise (missing, unreadable, another solver's)."""
+    path = Path(out) / output.CHECKPOINT
     if not path.exists():
         raise ValueError(f"resume: there is no checkpoint {path}")
-    arrays, meta = output.load_checkpoint(path)
-    if meta["case"] != case.name:
-        raise ValueError(f"resume: the checkpoint is of case {meta['case']!r}, not {case.name!r}")
+    meta = output.load_meta(path)
+    if meta.get("solver") == "pseudo-spectral" or "solver" not in meta.get("parameters", {}):
+        raise ValueError(f"resume: {path} is a spectral reference's checkpoint, not a particle "
+                         f"run's: continue it with `python -m hrsph_ref reference "
+                         f"{meta.get('case', 'CASE')} --resume --out {out}`")
+    if meta.get("case") != case.name:
+        raise ValueError(f"resume: the checkpoint {path} is of case {meta.get('case')!r}, not "
+                         f"{case.name!r}")
+    return meta
+
+
+def _resume(out: Path, case: Case, cp: Any, sp: SolverParams, t_end: float
+            ) -> tuple[State, Run]:
+    stored_run(out, case)
+    arrays, meta = output.load_checkpoint(out / output.CHECKPOINT)
     diff = output.first_difference(meta["parameters"], _params_dict(cp, sp),
                                    RESUMABLE_CHANGES)
     if diff:
         raise ValueError(f"resume: {diff}; only {', '.join(sorted(RESUMABLE_CHANGES))} may "
                          "change")
+    if t_end < meta["t"] * (1.0 - 1e-12):
+        raise ValueError(f"resume: t_end = {t_end:.6g} is before the checkpoint's t = "
+                         f"{meta['t']:.6g}: allowed t_end >= {meta['t']:.6g}")
     state = State(meta["t"], meta["step"], arrays["x"], arrays["u"], arrays["m"],
                   meta["strain"], meta["since_remesh"])
     history = {k.split("/", 1)[1]: list(v.tolist()) for k, v in arrays.items()
@@ -283,18 +302,37 @@ def run(
     out: Path | str,
     resume: bool = False,
     progress: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Run a case into directory ``out``; returns the summary (also in out/summary.json).
 
-    Bad parameters raise ValueError before anything is written. An unstable run stops with
-    ``status = "unstable"`` and its reason in the summary; the last good checkpoint stays.
+    Bad parameters, and an ``out`` the run may not write (rundir.check: an earlier run
+    needs ``force`` to be replaced, ``resume`` to be continued; another live run holds its
+    lock), raise ValueError or rundir.LockError before anything is written. An unstable run
+    stops with ``status = "unstable"`` and its reason in the summary; the last good
+    checkpoint stays. A run stopped by a signal (process.long_run) or Ctrl-C ends
+    "interrupted" with a checkpoint of its last step; one that cannot write its files ends
+    "failed", the last good checkpoint kept.
     """
     phys = case.physics(cp)
     sp.check_dimension(phys.dim)
+    check_memory(phys.n, phys.dim, MIN_N)
     t_end = case.t_end(cp)
-    out = Path(out)
+    out = rundir.check(out, resume, force)
+    # Set-up and final writes keep a signal for later; the step loop is where it stops.
+    with process.deferred(), rundir.locked(out):
+        return _run(case, cp, sp, phys, t_end, out, resume, progress, force)
+
+
+def _write_failure(err: OSError) -> str:
+    where = f" {err.filename}" if err.filename else ""
+    return f"cannot write{where}: {err.strerror or err}"
+
+
+def _run(case: Case, cp: Any, sp: SolverParams, phys: Physics, t_end: float, out: Path,
+         resume: bool, progress: bool, force: bool) -> dict[str, Any]:
     if resume:
-        state, rn = _resume(out, case, cp, sp)
+        state, rn = _resume(out, case, cp, sp, t_end)
     else:
         x, u, m = case.initial(cp, phys)
         # A case may start its particles off the nodes: then they are not "just remeshed".
@@ -310,7 +348,9 @@ def run(
             return penalisation.advance(state, phys, sp, dt, gnorm, pen, filter_scale)
 
     extra = pen.limits(phys, sp) if pen is not None else None
-    out.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        out = rundir.fresh(out, force)
+    rundir.write_running(out, case.name, _params_dict(cp, sp), state.t, t_end)
     if not resume:
         rn.record(_row(case, cp, phys, sp, state, math.nan, "", pen))
         _checkpoint(out, case, cp, sp, state, rn, 0.0)
@@ -323,50 +363,58 @@ def run(
     next_ckpt_t = (math.floor(state.t / (0.1 * t_end) + 1e-9) + 1) * 0.1 * t_end
     e_min = float(np.nanmin(rn.history["kinetic_energy"]))  # running minimum
     try:
-        while state.t < t_end * (1.0 - 1e-12):
-            dt_full, name, gnorm = choose_dt(state, phys, sp, extra)
-            if dt_full < 1e-9 * t_end:
-                raise Instability(f"time step collapsed to {dt_full:.3g} (binding: {name} limit)")
-            dt = min(dt_full, t_end - state.t)
-            state = step_fn(state, phys, sp, dt, gnorm, filter_scale=dt / dt_full)
-            rn.binding[name] += 1
-            rn.remeshes += state.since_remesh == 0
-            row = _row(case, cp, phys, sp, state, dt, name, pen)
-            rn.record(row)
-            bar.update(dt)
-            if case.energy_rise_limit is not None:
-                if row["kinetic_energy"] > e_min * (1.0 + case.energy_rise_limit):
-                    raise Instability(
-                        f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
-                        f"minimum so far, in a flow without an energy source (allowed "
-                        f"{1 + case.energy_rise_limit:g})"
-                    )
-                e_min = min(e_min, row["kinetic_energy"])
-            if (state.step - step0) % 20 == 0:
-                el = time.perf_counter() - start
-                bar.set_postfix_str(f"{(state.step - step0) / el:.0f} steps/s, dt={dt:.3g}",
-                                    refresh=False)
-            # Checkpoints every tenth of the run in simulated time and every
-            # checkpoint_every wall seconds, so an unstable run keeps a recent good state.
-            if (time.perf_counter() - last_ckpt > sp.checkpoint_every
-                    or state.t >= next_ckpt_t):
-                _checkpoint(out, case, cp, sp, state, rn,
-                            rn.wall_before + time.perf_counter() - start)
-                last_ckpt = time.perf_counter()
-                next_ckpt_t = (math.floor(state.t / (0.1 * t_end) + 1e-9) + 1) * 0.1 * t_end
+        with process.interruptible():
+            while state.t < t_end * (1.0 - 1e-12):
+                dt_full, name, gnorm = choose_dt(state, phys, sp, extra)
+                if dt_full < 1e-9 * t_end:
+                    raise Instability(f"time step collapsed to {dt_full:.3g} (binding: {name} "
+                                      "limit)")
+                dt = min(dt_full, t_end - state.t)
+                state = step_fn(state, phys, sp, dt, gnorm, filter_scale=dt / dt_full)
+                rn.binding[name] += 1
+                rn.remeshes += state.since_remesh == 0
+                row = _row(case, cp, phys, sp, state, dt, name, pen)
+                rn.record(row)
+                bar.update(dt)
+                if case.energy_rise_limit is not None:
+                    if row["kinetic_energy"] > e_min * (1.0 + case.energy_rise_limit):
+                        raise Instability(
+                            f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
+                            f"minimum so far, in a flow without an energy source (allowed "
+                            f"{1 + case.energy_rise_limit:g})"
+                        )
+                    e_min = min(e_min, row["kinetic_energy"])
+                if (state.step - step0) % 20 == 0:
+                    el = time.perf_counter() - start
+                    bar.set_postfix_str(f"{(state.step - step0) / el:.0f} steps/s, dt={dt:.3g}",
+                                        refresh=False)
+                # Checkpoints every tenth of the run in simulated time and every
+                # checkpoint_every wall seconds, so an unstable run keeps a recent good state.
+                if (time.perf_counter() - last_ckpt > sp.checkpoint_every
+                        or state.t >= next_ckpt_t):
+                    _checkpoint(out, case, cp, sp, state, rn,
+                                rn.wall_before + time.perf_counter() - start)
+                    last_ckpt = time.perf_counter()
+                    next_ckpt_t = (math.floor(state.t / (0.1 * t_end) + 1e-9) + 1) * 0.1 * t_end
     except Instability as err:
         status, reason = "unstable", err.reason
-    except KeyboardInterrupt:
-        status, reason = "interrupted", "interrupted by the user"
+    except KeyboardInterrupt as err:
+        status, reason = "interrupted", process.reason(err)
+    except OSError as err:  # a checkpoint could not be written (a full disk)
+        status, reason = "failed", _write_failure(err)
     finally:
         bar.close()
     wall = time.perf_counter() - start
-    if status != "unstable":  # keep the last good checkpoint of an unstable run
-        _checkpoint(out, case, cp, sp, state, rn, rn.wall_before + wall)
+    if status not in ("unstable", "failed"):  # else keep the last good checkpoint
+        try:
+            _checkpoint(out, case, cp, sp, state, rn, rn.wall_before + wall)
+        except OSError as err:
+            status, reason = "failed", _write_failure(err)
 
     cols = rn.columns()
     steps_now = state.step - step0
     summary: dict[str, Any] = {
+        "tool": rundir.TOOL,
         "case": case.name,
         "status": status,
         "reason": reason,
@@ -397,10 +445,17 @@ def run(
     if (v := run_verdict(case, summary)) is not None:
         summary["verdict"] = v
     common = ["t", "step", "dt", "binding", "mass", "kinetic_energy"]
-    output.write_csv(out / "timeseries.csv", cols,
-                     common + [k for k in cols if k not in common])
-    summary["files"] = ["summary.json", "timeseries.csv", output.CHECKPOINT] + case.write(
-        cp, phys, cols, snapshot(state, phys, sp), out
-    )
-    output.write_json(out / output.SUMMARY, summary)
+    try:
+        output.write_csv(out / "timeseries.csv", cols,
+                         common + [k for k in cols if k not in common])
+        summary["files"] = ["summary.json", "timeseries.csv", output.CHECKPOINT] + case.write(
+            cp, phys, cols, snapshot(state, phys, sp), out
+        )
+        output.write_json(out / output.SUMMARY, summary)
+    except OSError as err:
+        # the small summary may still fit where the series did not: it says what happened
+        summary.update(status="failed", reason=_write_failure(err), files=[])
+        with contextlib.suppress(OSError):
+            output.write_json(out / output.SUMMARY, summary)
+        raise
     return summary

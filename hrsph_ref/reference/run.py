@@ -9,6 +9,7 @@ differences, a second-order approximation of it).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -19,10 +20,11 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
-from .. import output
+from .. import output, process, rundir
 from ..cases.base import Case, Snapshot, run_verdict
-from ..params import check_positive, check_range
+from ..params import MIN_N, check_positive, check_range
 from ..progress import bar as progress_bar
+from ..resources import check_memory
 from . import mirror as mr
 from . import spectral as sp
 
@@ -133,27 +135,40 @@ def _params(cp: Any, rp: ReferenceParams) -> dict[str, Any]:
     return {"case": dataclasses.asdict(cp), "reference": dataclasses.asdict(rp)}
 
 
-def _load_resume(path: Path, case: Case, cp: Any, rp: ReferenceParams) -> tuple[dict, dict]:
-    """The checkpoint of an interrupted reference run, if it is this run's."""
+def _check_resume(path: Path, case: Case, cp: Any, rp: ReferenceParams) -> None:
+    """Refuse a checkpoint that is not this reference run's (its header alone is read)."""
     if not path.exists():
         raise ValueError(f"resume: there is no checkpoint {path}")
-    arrays, meta = output.load_checkpoint(path)
-    if meta.get("case") != case.name or "uh" not in arrays:
+    meta = output.load_meta(path)
+    if meta.get("solver") != "pseudo-spectral":
+        raise ValueError(f"resume: {path} is a particle run's checkpoint, not a spectral "
+                         f"reference's: continue it with `python -m hrsph_ref run "
+                         f"{meta.get('case', 'CASE')} --resume --out {path.parent}`")
+    if meta.get("case") != case.name:
         raise ValueError(f"resume: {path} is not a spectral checkpoint of case {case.name!r}")
     diff = output.first_difference(meta["parameters"], _params(cp, rp))
     if diff:
         raise ValueError(f"resume: {diff}; a resumed reference changes nothing")
+
+
+def _load_resume(path: Path, case: Case, cp: Any, rp: ReferenceParams) -> tuple[dict, dict]:
+    """The checkpoint of an interrupted reference run, if it is this run's."""
+    _check_resume(path, case, cp, rp)
+    arrays, meta = output.load_checkpoint(path)
+    if "uh" not in arrays:
+        raise ValueError(f"resume: {path} is not a spectral checkpoint of case {case.name!r}")
     return arrays, meta
 
 
 def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
                   progress: bool = True, resume: bool = False,
-                  checkpoint_every: float = 300.0) -> dict[str, Any]:
+                  checkpoint_every: float = 300.0, force: bool = False) -> dict[str, Any]:
     """Integrate the case's initial field to its end time; returns summary.json's content.
 
     Every checkpoint_every wall seconds the spectral state (uh, t, step, the recorded
     columns) goes to checkpoint.npz, so a run killed part-way loses at most that much; with
-    resume it continues from there, with the same parameters."""
+    resume it continues from there, with the same parameters. ``out``, ``force``, the lock,
+    signals and a failed write as in solver.run."""
     check_positive("checkpoint_every", checkpoint_every)
     if getattr(case, "penalty", None) is not None:
         raise ValueError(f"case = {case.name!r} has penalised solids; the spectral reference "
@@ -164,7 +179,25 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     if rp.symmetry == "mirror" and not case.mirror_symmetric:
         raise ValueError(f"symmetry = 'mirror' is out of range for case {case.name!r}: its "
                          "flow has no mirror symmetry (allowed: none)")
+    check_memory(phys.n, phys.dim, MIN_N)
     t_end = case.t_end(cp)
+    out = rundir.check(out, resume, force)
+    if resume:  # before the initial field: a wrong checkpoint is refused at once
+        _check_resume(out / output.CHECKPOINT, case, cp, rp)
+    # Set-up and final writes keep a signal for later; the step loop is where it stops.
+    with process.deferred(), rundir.locked(out):
+        return _integrate(case, cp, rp, phys, t_end, out, progress, resume, checkpoint_every,
+                          force)
+
+
+def _write_failure(err: OSError) -> str:
+    where = f" {err.filename}" if err.filename else ""
+    return f"cannot write{where}: {err.strerror or err}"
+
+
+def _integrate(case: Case, cp: Any, rp: ReferenceParams, phys: Any, t_end: float, out: Path,
+               progress: bool, resume: bool, checkpoint_every: float, force: bool
+               ) -> dict[str, Any]:
     x, u0, _ = case.initial(cp, phys)
     num = (_Mirror if rp.symmetry == "mirror" else _Periodic)(phys, x)
     uh = num.start(u0)
@@ -177,8 +210,8 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     if rp.dt is not None and rp.dt > sp.stable_dt(u, num.grid, MAX_CFL):
         raise ValueError(f"dt = {rp.dt:.6g} is above the stable limit: allowed (0, "
                          f"{sp.stable_dt(u, num.grid, MAX_CFL):.6g}] (advective limit)")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        out = rundir.fresh(out, force)
 
     history: dict[str, list] = {}
 
@@ -209,6 +242,7 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     else:
         record(0.0, 0, math.nan, u)
         e_min = history["kinetic_energy"][0]
+    rundir.write_running(out, case.name, _params(cp, rp), t, t_end)
 
     def checkpoint(wall: float) -> None:
         cols = {f"history/{key}": np.asarray(v) for key, v in history.items()}
@@ -222,37 +256,45 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     last_ckpt = start
     bar = progress_bar(t_end, t, case.name + " (spectral)", progress)
     try:
-        while t < t_end * (1.0 - 1e-12):
-            dt = rp.dt if rp.dt is not None else sp.stable_dt(u, num.grid, rp.cfl)
-            dt = min(dt, t_end - t)
-            uh = num.step(uh, dt)
-            t, step = t + dt, step + 1
-            dts.append(dt)
-            u = num.velocity(uh)
-            if not np.isfinite(u).all():
-                raise FloatingPointError("NaN or infinite velocity")
-            bar.update(dt)
-            if step % rp.record_every == 0 or t >= t_end * (1.0 - 1e-12):
-                row = record(t, step, dt, u)
-                lim = case.energy_rise_limit
-                if lim is not None and row["kinetic_energy"] > e_min * (1.0 + lim):
-                    raise FloatingPointError(
-                        f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
-                        f"minimum so far (allowed {1 + lim:g})")
-                e_min = min(e_min, row["kinetic_energy"])
-            if time.perf_counter() - last_ckpt > checkpoint_every:
-                checkpoint(wall_before + time.perf_counter() - start)
-                last_ckpt = time.perf_counter()
+        with process.interruptible():
+            while t < t_end * (1.0 - 1e-12):
+                dt = rp.dt if rp.dt is not None else sp.stable_dt(u, num.grid, rp.cfl)
+                dt = min(dt, t_end - t)
+                uh = num.step(uh, dt)
+                t, step = t + dt, step + 1
+                dts.append(dt)
+                u = num.velocity(uh)
+                if not np.isfinite(u).all():
+                    raise FloatingPointError("NaN or infinite velocity")
+                bar.update(dt)
+                if step % rp.record_every == 0 or t >= t_end * (1.0 - 1e-12):
+                    row = record(t, step, dt, u)
+                    lim = case.energy_rise_limit
+                    if lim is not None and row["kinetic_energy"] > e_min * (1.0 + lim):
+                        raise FloatingPointError(
+                            f"kinetic energy grew to {row['kinetic_energy'] / e_min:.3f} times its "
+                            f"minimum so far (allowed {1 + lim:g})")
+                    e_min = min(e_min, row["kinetic_energy"])
+                if time.perf_counter() - last_ckpt > checkpoint_every:
+                    checkpoint(wall_before + time.perf_counter() - start)
+                    last_ckpt = time.perf_counter()
     except FloatingPointError as err:
         status, reason = "unstable", str(err)
-    except KeyboardInterrupt:
-        status, reason = "interrupted", "interrupted by the user"
+    except KeyboardInterrupt as err:
+        status, reason = "interrupted", process.reason(err)
+    except OSError as err:  # a checkpoint could not be written (a full disk)
+        status, reason = "failed", _write_failure(err)
     finally:
         bar.close()
     wall = wall_before + time.perf_counter() - start
     cols = {key: np.asarray(v) for key, v in history.items()}
-    checkpoint(wall)
+    if status != "failed":  # else keep the last good checkpoint
+        try:
+            checkpoint(wall)
+        except OSError as err:
+            status, reason = "failed", _write_failure(err)
     summary: dict[str, Any] = {
+        "tool": rundir.TOOL,
         "case": case.name,
         "solver": num.name,
         "status": status,
@@ -276,9 +318,17 @@ def run_reference(case: Case, cp: Any, rp: ReferenceParams, out: Path | str,
     if (v := run_verdict(case, summary)) is not None:
         summary["verdict"] = v
     common = ["t", "step", "dt", "kinetic_energy"]
-    output.write_csv(out / "timeseries.csv", cols, common + [c for c in cols if c not in common])
-    snap = Snapshot(t, x, u.reshape(phys.dim, -1), m, u, rho)
-    summary["files"] = ["summary.json", "timeseries.csv", output.CHECKPOINT] + case.write(
-        cp, phys, cols, snap, out)
-    output.write_json(out / output.SUMMARY, summary)
+    try:
+        output.write_csv(out / "timeseries.csv", cols,
+                         common + [c for c in cols if c not in common])
+        snap = Snapshot(t, x, u.reshape(phys.dim, -1), m, u, rho)
+        summary["files"] = ["summary.json", "timeseries.csv", output.CHECKPOINT] + case.write(
+            cp, phys, cols, snap, out)
+        output.write_json(out / output.SUMMARY, summary)
+    except OSError as err:
+        # the small summary may still fit where the series did not: it says what happened
+        summary.update(status="failed", reason=_write_failure(err), files=[])
+        with contextlib.suppress(OSError):
+            output.write_json(out / output.SUMMARY, summary)
+        raise
     return summary
