@@ -1,11 +1,15 @@
 """Run the study one case at a time and keep each run's results in study/runs/<name>/.
 
     python -m study.run_study [--mesh tiny|coarse] [--only NAME,...] [--force] [--cases DIR]
+                              [--results DIR]
 
 A run whose study/runs/<mesh>/<name>/summary.json (or stability.json, failure.json) exists
 is skipped unless --force, so an interrupted study continues where it stopped. Cases (meshes,
 time directories) live in --cases/<mesh>/<name>, outside git; only the analysis output is
-kept here.
+kept here. A run's results directory is replaced only when it carries study_run.json (outdirs,
+tool "study"), and through a temporary sibling, so a failure part-way keeps the old results.
+SIGINT or SIGTERM stops the running case (its solver is stopped and waited for; the case is
+kept and resumes) and exits with 130 or 143.
 """
 
 from __future__ import annotations
@@ -14,10 +18,12 @@ import argparse
 import dataclasses
 import json
 import shutil
+import signal
 import sys
 from pathlib import Path
 
-from analysis.report import write_report
+import outdirs
+from analysis.report import write_report_into
 from foamcases.dictionaries import write_case
 from foamcases.initial import check_source
 from foamcases.runner import RunError, run_case
@@ -26,6 +32,9 @@ from foamcases.spec import PRESET_SCALE, CaseSpec, Resolution
 from .plan import NP, Run, plan
 
 STUDY = Path(__file__).resolve().parent
+RUNS = STUDY / "runs"
+# Exit codes of an interrupted study, as a shell reports a process killed by the signal.
+INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 LOG_TAIL = 60
 # The extra samples of the flow-feature measures (docs/measures.md), for every study case
 # from its start; they leave the flow as it is, so a case written without them resumes.
@@ -34,10 +43,10 @@ MONITOR_ROWS = 2000
 
 
 def spec_of(run: Run) -> CaseSpec:
-    base = CaseSpec(opening=run.opening, model=run.model, mesh=run.mesh, np=NP, T_1=run.T_1,
-                    T_2=run.T_2, max_co=run.max_co, write_interval_T=run.write_T,
-                    **SAMPLING)
-    if run.scale == PRESET_SCALE[run.mesh]:
+    base = CaseSpec(opening=run.opening, model=run.model, mesh=run.preset or run.mesh, np=NP,
+                    T_1=run.T_1, T_2=run.T_2, max_co=run.max_co, write_interval_T=run.write_T,
+                    inlet_intensity=run.intensity, **SAMPLING)
+    if run.preset or run.mesh not in PRESET_SCALE or run.scale == PRESET_SCALE[run.mesh]:
         return base
     return dataclasses.replace(base, resolution=Resolution.from_scale(run.scale, base))
 
@@ -84,8 +93,25 @@ def shrink_pngs(folder: Path, colours: int = 128) -> None:
         q.save(f, optimize=True)
 
 
-def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None:
-    out = STUDY / "runs" / run.key
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM: a KeyboardInterrupt, so that the foamcases runner stops its solver."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"signal {signum}")
+        self.signum = signum
+
+
+def _interrupt(signum: int, _frame) -> None:
+    # The first signal interrupts; later ones are ignored, so that they do not cut short the
+    # runner's stopping of the solver (which waits for it).
+    for s in INTERRUPTED:
+        signal.signal(s, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
+            runs_dir: Path = RUNS) -> None:
+    out = runs_dir / run.key
     case = cases / run.key
     spec = spec_of(run)
     if reanalyse:
@@ -121,6 +147,8 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None
     try:
         if not _finished(case):
             info = run_case(case, resume=resume, progress=True)
+            if info.get("status") == "interrupted":  # the runner took the signal itself
+                raise Interrupted(int(info.get("signal") or signal.SIGINT))
     except RunError as exc:
         # The solver's own failure (divergence) is a result of the study, recorded and shown;
         # anything else (mesh, mapping, set-up) is an error that stops the study.
@@ -131,9 +159,9 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False) -> None
     _publish(run, spec, case, out, init, info, failure)
 
 
-def status(run: Run, cases: Path) -> str:
+def status(run: Run, cases: Path, runs_dir: Path = RUNS) -> str:
     """What --list shows of a run: its results, or how far its case got."""
-    out = STUDY / "runs" / run.key
+    out = runs_dir / run.key
     if (out / "failure.json").exists():
         return "failed (results kept)"
     if (out / "stability.json").exists():
@@ -164,31 +192,29 @@ def _same_source(a: dict | None, b: dict | None) -> bool:
 
 def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: dict | None,
              info: dict | None, failure: dict | None) -> None:
-    """Write the run's results next to out, then swap them in: old results survive a crash."""
+    """Write the run's results into a temporary sibling of out, then swap them in
+    (outdirs.replacing): old results survive a crash or an interrupt, and a directory that is
+    not a study run's results (no study_run.json) is never replaced."""
     extra = {"name": run.name, "mesh": run.mesh, "kind": run.kind, "scale": run.scale,
              "in_ladder": run.in_ladder, "max_co": run.max_co, "map_from": run.map_from,
              "T_start": init["T"] if init else 0.0, "T_1": run.T_1, "T_2": run.T_2}
-    tmp = out.with_name(out.name + ".new")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
-    if run.kind != "stability" and failure is not None:
-        st = stability_record(case, spec, info, failure)
-        keep(case, tmp, {**extra, **st})
-        (tmp / "failure.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
-        msg = f"failed at T = {st['T_reached']:.4g}: {failure['reason']}"
-    elif run.kind == "stability":
-        st = stability_record(case, spec, info, failure)
-        keep(case, tmp, {**extra, **st})
-        (tmp / "stability.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
-        msg = f"{st['outcome']}: max Co {st['co_max']}"
-    else:
-        write_report([case], tmp, force=True)
-        keep(case, tmp, extra)
-        msg = f"results in {out}"
-    if out.exists():
-        shutil.rmtree(out)
-    tmp.rename(out)
+    # force: the driver decided to (re)publish this run; outdirs still refuses a foreign one
+    with outdirs.replacing(out, f"results of {run.key}", "study", force=True) as tmp:
+        if run.kind != "stability" and failure is not None:
+            st = stability_record(case, spec, info, failure)
+            keep(case, tmp, {**extra, **st})
+            (tmp / "failure.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
+            msg = f"failed at T = {st['T_reached']:.4g}: {failure['reason']}"
+        elif run.kind == "stability":
+            st = stability_record(case, spec, info, failure)
+            keep(case, tmp, {**extra, **st})
+            (tmp / "stability.json").write_text(json.dumps({**extra, **st}, indent=2) + "\n")
+            msg = f"{st['outcome']}: max Co {st['co_max']}"
+        else:
+            # a study run's results are also an analysis report (its marker too)
+            write_report_into([case], tmp)
+            keep(case, tmp, extra)
+            msg = f"results in {out}"
     print(f"[{run.key}] {msg}", flush=True)
 
 
@@ -223,14 +249,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reanalyse", action="store_true",
                    help="only redo the analysis of runs whose cases finished (no solver run)")
     p.add_argument("--cases", default=str(STUDY / "cases"), help="where the cases are run")
+    p.add_argument("--results", default=str(RUNS),
+                   help="where each run's results go (<results>/<mesh>/<run>/)")
     p.add_argument("--list", action="store_true", help="print the plan and exit")
     a = p.parse_args(argv)
+    runs_dir = Path(a.results)
     runs = plan(a.mesh)
     if a.list:
         for r in runs:
             print(f"{r.key:22s} {r.kind:9s} opening {r.opening:<4g} {r.model:6s} n {r.scale:<5g}"
                   f" Co {r.max_co:<4g} T {r.T_1:g}-{r.T_2:g} from {r.map_from or '-':18s} "
-                  f"{status(r, Path(a.cases))}")
+                  f"{status(r, Path(a.cases), runs_dir)}")
         return 0
     if a.only:
         names = set(a.only.split(","))
@@ -241,11 +270,31 @@ def main(argv: list[str] | None = None) -> int:
         runs = [r for r in runs if r.key in names or (r.mesh == a.mesh and r.name in names)]
     cases = Path(a.cases)
     cases.mkdir(parents=True, exist_ok=True)
-    for i, r in enumerate(runs):
-        print(f"== run {i + 1}/{len(runs)}", flush=True)
-        # --force re-runs the study mesh's runs; the tiny spin-ups a finer study starts from
-        # belong to the tiny study too and are re-run only by the tiny study's --force.
-        run_one(r, cases, a.force and not a.reanalyse and r.mesh == a.mesh, a.reanalyse)
+    old = {s: signal.signal(s, _interrupt) for s in INTERRUPTED}
+    current = None
+    try:
+        for i, r in enumerate(runs):
+            current = r
+            print(f"== run {i + 1}/{len(runs)}", flush=True)
+            # --force re-runs the study mesh's runs; the tiny spin-ups a finer study starts
+            # from belong to the tiny study too and are re-run only by the tiny study's --force.
+            run_one(r, cases, a.force and not a.reanalyse and r.mesh == a.mesh, a.reanalyse,
+                    runs_dir)
+    except KeyboardInterrupt as exc:  # foamcases.process.Interrupted too, with its signum
+        for s in INTERRUPTED:  # a later signal must not turn the exit into a traceback
+            signal.signal(s, signal.SIG_IGN)
+        signum = getattr(exc, "signum", signal.SIGINT)
+        where = f" during {current.key}; its case {cases / current.key} is kept" if current \
+            else ""
+        print(f"interrupted by {signal.Signals(signum).name}{where}; results published so "
+              "far are kept (make study-resume continues)", file=sys.stderr, flush=True)
+        return INTERRUPTED[signum]
+    except outdirs.OutDirError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
     return 0
 
 
