@@ -19,11 +19,14 @@ import csv
 import os
 import re
 import shutil
+import signal
+import sys
 import tempfile
 from pathlib import Path
 
 from foamcases.dictionaries import write_case
-from foamcases.initial import check_source, map_fields, source_time
+from foamcases.errors import RunError
+from foamcases.initial import InitError, check_source, map_fields, source_time
 from foamcases.runner import _run_simple, run_solver
 from foamcases.spec import PRESETS, CaseSpec
 
@@ -77,7 +80,27 @@ def _measured(row: dict) -> bool:
     return row["basis"].startswith("measured")
 
 
-def main() -> None:
+def main() -> int:
+    """0 when every measurement ran; 1 when a run failed, 2 for a refused parameter, 128 +
+    the signal when interrupted (the table is not written then)."""
+    from foamcases.spec import SpecError
+
+    try:
+        _main()
+    except (RunError, InitError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"error: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + signum
+    return 0
+
+
+def _main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--presets", default="tiny,coarse,medium")
     ap.add_argument("--ranks", default="1,2")
@@ -174,4 +197,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -54,6 +55,21 @@ def time_models(size: int, workdir: Path, library: Path) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """0 when every run ended; 1 when the build or a run failed, 128 + the signal when
+    interrupted."""
+    try:
+        return _main(argv)
+    except (build.BuildError, AssertionError) as exc:  # the test module asserts a clean run
+        print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}",
+              file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"error: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + signum
+
+
+def _main(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--from-scratch", action="store_true")
     parser.add_argument("--sizes", default="1,2")

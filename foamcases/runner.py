@@ -15,7 +15,7 @@ from pathlib import Path
 from .dictionaries import read_case
 from .errors import RunError
 from .history import History, entry_from_log
-from .initial import InitError, is_mapped, map_fields
+from .initial import InitError, field_file_problem, is_mapped, map_fields
 from .lock import case_lock
 from .logs import DIVERGED_RESIDUAL, LogState, parse_log
 from .paths import check_foam_path
@@ -102,8 +102,9 @@ def _exit_text(rc: int) -> str:
     return f"exited with code {rc}"
 
 
-# Below this much free space a failed write is most likely a full disk.
-FULL_DISK_BYTES = 16 * 1024 * 1024
+# Below this share of the file system (and at most 64 MB) free, a failed write is most
+# likely a full disk.
+FULL_DISK_SHARE, FULL_DISK_BYTES = 0.05, 64 * 1024 * 1024
 
 
 def _cause(case: Path, fatal: str | None) -> str:
@@ -114,10 +115,10 @@ def _cause(case: Path, fatal: str | None) -> str:
     out = ": " + " ".join(parts[:3]) if parts else ""
     try:
         st = os.statvfs(case)
-        free = st.f_bavail * st.f_frsize
+        free, size = st.f_bavail * st.f_frsize, st.f_blocks * st.f_frsize
     except OSError:
         return out
-    if free < FULL_DISK_BYTES:
+    if free < min(FULL_DISK_BYTES, FULL_DISK_SHARE * size):
         out += f"; the file system of {case} is full ({free // 1024} kB free)"
     return out
 
@@ -270,6 +271,50 @@ def unrecorded_solver_run(case: Path, np_: int) -> dict | None:
     return entry
 
 
+def set_aside_cut_writes(case: Path, np_: int) -> list[str]:
+    """Rename each latest time directory that a kill cut short while it was written (a field
+    file cut, or one missing that the write before has, or U or p) to NAME.incomplete, in every
+    processor directory alike: kept, and no longer a time to OpenFOAM, so that a resume
+    starts from the latest whole write. Returns what was set aside, for the message."""
+    roots = [case / f"processor{i}" for i in range(np_)] if np_ > 1 else [case]
+    if not all(r.is_dir() for r in roots):
+        return []
+    said = []
+    while True:
+        times: dict[float, list[Path]] = {}
+        for r in roots:
+            for d in r.iterdir():
+                try:
+                    t = float(d.name)
+                except ValueError:
+                    continue
+                if d.is_dir() and t > 0:
+                    times.setdefault(t, []).append(d)
+        if not times:
+            return said
+        t = max(times)
+        older = times.get(max((s for s in times if s < t), default=-1.0), [])
+        # The first write is held to U and p only: 0/ may hold a field no write repeats.
+        need = {p.name for p in older[0].iterdir() if p.is_file()} if older else {"U", "p"}
+        problem = None if len(times[t]) == len(roots) else "not in every processor directory"
+        for d in times[t]:
+            for name in sorted(need | {p.name for p in d.iterdir() if p.is_file()}):
+                why = "is missing" if not (d / name).exists() else field_file_problem(d / name)
+                if problem is None and why:
+                    problem = f"{d / name} {why}"
+        if problem is None:
+            return said
+        for d in times[t]:
+            aside = d.with_name(f"{d.name}.incomplete")
+            i = 1
+            while aside.exists():
+                i += 1
+                aside = d.with_name(f"{d.name}.incomplete{i}")
+            d.rename(aside)
+        said.append(f"t = {t:g} was cut short while it was written ({problem}): set aside as "
+                    f"{aside.name}")
+
+
 def _decomposed(case: Path, np_: int) -> bool:
     """Every rank's mesh is there (a finished decomposePar)."""
     log = case / "log.decomposePar"
@@ -384,6 +429,8 @@ def _steps(case: Path, spec: CaseSpec, record: dict, resume: bool, force: bool,
             run.history.add(lost)
             log_fn(f"  the solver run that {lost['log']} records ({lost['steps']} steps, "
                    f"{lost['wall_s']:.0f} s) is added to run.json's history as interrupted")
+    for s in set_aside_cut_writes(case, spec.np) if resume else []:
+        log_fn(f"  {s}; the run continues from the latest whole write")
     t_start = time.monotonic()
     if not (case / "constant/polyMesh/faces").exists():
         _run_simple(case, "blockMesh", ["blockMesh"], log_fn)
@@ -401,7 +448,8 @@ def _steps(case: Path, spec: CaseSpec, record: dict, resume: bool, force: bool,
     run.solver_t0 = time.monotonic()
     res = run_solver(case, spec, progress=progress, log_fn=log_fn)
     run.res = res
-    if spec.np > 1:
+    if spec.np > 1 and set(time_dirs(case / "processor0")) - set(time_dirs(case)):
+        # Only when there is a new time: reconstructPar fails on "No times selected".
         _run_simple(case, "reconstructPar", ["reconstructPar", "-newTimes"], log_fn)
     info = {
         # pisoFoam stops within half a step of endTime.

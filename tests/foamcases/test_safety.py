@@ -338,3 +338,27 @@ def test_unmapped_fields_are_the_ones_mapfields_did_not_interpolate():
     assert unmapped_fields(log, ["U", "k", "nut", "p"]) == ["U"]
     assert unmapped_fields(log + "    interpolating U\n", ["U", "k", "nut", "p"]) == []
 
+
+
+def test_a_write_cut_by_a_kill_is_set_aside_not_deleted(tmp_path):
+    from foamcases.runner import latest_time, set_aside_cut_writes
+
+    case = write_case(CaseSpec(**{**SPEC, "np": 2}), tmp_path / "c")
+    end = "// " + "*" * 73 + " //\n"
+    for i in range(2):
+        for t in ("0.1", "0.2"):
+            d = case / f"processor{i}" / t
+            d.mkdir(parents=True)
+            for f in ("U", "p", "phi"):
+                (d / f).write_text(f"FoamFile {{ object {f}; }}\n{end}")
+    whole = _tree(case)
+    assert set_aside_cut_writes(case, 2) == [] and latest_time(case) == 0.2
+    (case / "processor1/0.2/p").write_text("FoamFile { object p; }\n(1 2")  # cut
+    (case / "processor0/0.2/phi").unlink()  # not written yet
+    said = set_aside_cut_writes(case, 2)
+    assert len(said) == 1 and "t = 0.2 was cut short" in said[0]
+    assert latest_time(case) == 0.1  # a resume starts from the whole write
+    for i in range(2):
+        assert (case / f"processor{i}/0.2.incomplete/U").exists()  # kept
+    assert {k: v for k, v in _tree(case).items() if "0.2" not in k} == \
+        {k: v for k, v in whole.items() if "0.2" not in k}
