@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import featurefigures, recirculation, streamrotation
-from .readers import MissingData, read_full_field
+from . import boundarylayer, featurefigures, measures, recirculation, streamrotation, walls
+from .readers import MissingData, latest_sample_time, read_full_field, read_plane
 
-KEYS = ("recirculation", "streamline_rotation")
+KEYS = ("recirculation", "streamline_rotation")  # from the 3-D mean field
+PLANE_KEYS = ("liner_boundary_layer", "wall_stats")
 
 
 def _mean_field(case: Path, R: float, V_b: float):
@@ -39,8 +40,17 @@ def measure(case: Path, rec: dict, s: dict, notes: dict, why: dict, extra: dict,
     reason of each null, ``extra`` what the figures need."""
     spec, der = rec["spec"], rec["derived"]
     R, V_b = spec["R"], der["V_b"]
-    for key in KEYS:
+    for key in KEYS + PLANE_KEYS:
         s[key] = None
+    try:
+        ws = walls.read_wall_stats(Path(case), V_b)
+        s["wall_stats"], extra["yplus"] = ws.as_dict(), ws.faces
+    except MissingData as exc:
+        notes["wall_stats"], why["wall_stats"] = str(exc), "not written"
+    try:
+        s["liner_boundary_layer"], extra["bl_profiles"] = _boundary_layer(case, rec)
+    except MissingData as exc:
+        notes["liner_boundary_layer"], why["liner_boundary_layer"] = str(exc), "no UMean"
     if not full_field:
         for key in KEYS:
             notes[key] = "needs the 3-D mean field (UMean): not read (--no-full-field)"
@@ -59,6 +69,24 @@ def measure(case: Path, rec: dict, s: dict, notes: dict, why: dict, extra: dict,
     extra["recirculation"] = zones
     planes = rec["planes_z_over_R"]
     s["streamline_rotation"], extra["streamlines"] = _rotation(mesh, planes[0], planes[-1])
+
+
+def _boundary_layer(case: Path, rec: dict) -> tuple[dict, dict]:
+    """delta_99 and delta* of the liner's layer on z_1..z_6 from the planes' UMean, and the
+    profiles (y, V) by plane."""
+    spec, der = rec["spec"], rec["derived"]
+    R, V_b = spec["R"], der["V_b"]
+    t = latest_sample_time(case, "planes", need="UMean")
+    planes, profiles = [], {}
+    for k, z in enumerate(rec["planes_z_over_R"]):
+        if k == 0:
+            continue  # z_0 is the port edge: the liner starts there
+        p = read_plane(case, f"z{k}", t)
+        y, v = boundarylayer.ring_profile(p.xyz / R, p.area / R**2, p.fields["UMean"] / V_b)
+        planes.append(boundarylayer.thickness(y, v, z=z).as_dict())
+        profiles[f"z{k}"] = (y, v)
+    return {"planes": planes, "estimate_delta_over_R": measures.boundary_layer_delta(spec["Re"]),
+            "sample_time": float(t)}, profiles
 
 
 def _rotation(mesh, z0: float, z6: float) -> tuple[dict, list[np.ndarray]]:
@@ -108,6 +136,7 @@ def sections(results, fmt: Callable[..., str]) -> list[str]:
         lines.append(f"| {r.name} | total ({rc['small_zones']} zones under "
                      f"{fmt(rc['min_volume'])} not listed) | {fmt(rc['total_volume'])} "
                      "| | | | | |")
+    lines += _wall_sections(results, fmt)
     lines += ["", "## Streamline rotation", "",
               "Revolutions about the axis of mean-flow streamlines from z_0 to z_6, seeded on "
               "z_0 at y = 0, x = r (VTK's RK45 tracer through the 3-D mean field), and the "
@@ -129,9 +158,59 @@ def sections(results, fmt: Callable[..., str]) -> list[str]:
     return lines
 
 
+def _wall_sections(results, fmt: Callable[..., str]) -> list[str]:
+    lines = ["", "## Liner boundary layer", "",
+             "delta_99 and displacement thickness delta* of the ring-averaged mean wall-parallel "
+             "speed against the wall distance, in R; the estimate is 0.37 Re^(-1/5).", "",
+             "| case | z/R | delta_99 | delta* | U_e | first cell y | delta_99 / estimate |",
+             "|---|---|---|---|---|---|---|"]
+    for r in results:
+        bl = r.summary.get("liner_boundary_layer")
+        if bl is None:
+            lines.append(f"| {r.name} | {fmt(None, why=r.why_null.get('liner_boundary_layer'))}"
+                         " | | | | | |")
+            continue
+        est = bl["estimate_delta_over_R"]
+        for p in bl["planes"]:
+            short = p["reason"].split(":")[0] if p["reason"] else None
+            ratio = p["delta_99"] / est if p["delta_99"] is not None else None
+            lines.append(f"| {r.name} | {fmt(p['z'])} | {fmt(p['delta_99'], why=short)} | "
+                         f"{fmt(p['delta_star'], why=short)} | {fmt(p['U_e'])} | "
+                         f"{fmt(p['y_first'])} | {fmt(ratio, why=short)} |")
+    lines += ["", "## Wall shear stress and y+ of the first cells", "",
+              "Area-weighted over each wall patch's faces; tau_w: the magnitude of the wall shear "
+              "stress over V_b^2 (kinematic), "
+              "c_f = 2 tau_w / V_b^2.", "",
+              "| case | patch | y+ mean | y+ max | y+ > 1 | y+ > 5 | y+ > 30 | "
+              "tau_w mean | tau_w max | c_f | fields |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        ws = r.summary.get("wall_stats")
+        if ws is None:
+            lines.append(f"| {r.name} | {fmt(None, why=r.why_null.get('wall_stats'))} "
+                         "| | | | | | | | | |")
+            continue
+        for p in [*ws["patches"].values(), ws["all_walls"]]:
+            f = p["yplus_fraction_above"] or {}
+            lines.append(
+                f"| {r.name} | {p['patch']} | {fmt(p['yplus_mean'])} | {fmt(p['yplus_max'])} | "
+                f"{fmt(f.get('1'), 2)} | {fmt(f.get('5'), 2)} | {fmt(f.get('30'), 2)} | "
+                f"{fmt(p['tau_mean'])} | {fmt(p['tau_max'])} | {fmt(p['cf_mean'])} | "
+                f"{ws['source']} |")
+    return lines
+
+
 def draw(out: Path, results) -> list[tuple[str, str]]:
     """The feature measures' figures; (file name, caption) of each."""
     figs = []
+    walled = {r.name: r for r in results if "bl_profiles" in r.extra or "yplus" in r.extra}
+    if walled:
+        featurefigures.plot_wall_layer(
+            out / "wall_layer.png", {n: r.extra.get("bl_profiles", {}) for n, r in walled.items()},
+            {n: r.extra.get("yplus", {}) for n, r in walled.items()},
+            delta_estimate=next(iter(walled.values())).summary["boundary_layer_delta_over_R"])
+        figs.append(("wall_layer.png", "Liner boundary layer (ring-averaged mean speed against "
+                     "wall distance) and the distribution of y+ on each wall patch"))
     traced = {r.name: r.extra["streamlines"] for r in results if "streamlines" in r.extra}
     if traced:
         z = next(r.summary["streamline_rotation"] for r in results if r.name in traced)

@@ -1,0 +1,116 @@
+"""The flow-feature measures on real tiny OpenFOAM runs: one case written with the extra
+samples (--wall-stats, --plane-series), one at 50 % open without them."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analysis.__main__ import main
+from analysis.walls import read_wall_stats
+from foamcases.dictionaries import write_case
+from foamcases.runner import run_case
+from foamcases.spec import CaseSpec
+
+pytestmark = pytest.mark.openfoam
+
+PLANE_SERIES_T = 0.002
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    root = tmp_path_factory.mktemp("feat")
+    cases = []
+    for name, opening, extra in (("w100", 1.0, {"wall_stats": True,
+                                                "plane_series_T": PLANE_SERIES_T}),
+                                 ("b50", 0.5, {})):
+        spec = CaseSpec(model="OEM", opening=opening, T_1=0.02, T_2=0.06, write_interval_T=0.03,
+                        mesh="tiny", **extra)
+        case = write_case(spec, root / name)
+        run_case(case, progress=False, log_fn=lambda s: None)
+        cases.append(case)
+    out = root / "report"
+    assert main(["report", *map(str, cases), "--out", str(out)]) == 0
+    return cases, out, json.loads((out / "summary.json").read_text())
+
+
+def test_recirculation_total_is_openfoams_volume_of_reversed_cells(report):
+    """Independent of VTK: OpenFOAM's own cell volumes (postProcess writeCellVolumes) summed
+    over the cells whose mean V_z < 0, read with the ascii field reader."""
+    import subprocess
+
+    from analysis.facelayers import read_internal_field, read_polymesh
+
+    cases, _, summary = report
+    for case in cases:
+        s = summary[case.name]
+        t = max((d for d in case.iterdir() if d.name.replace(".", "").isdigit()),
+                key=lambda d: float(d.name))
+        subprocess.run(["postProcess", "-func", "writeCellVolumes", "-time", t.name],
+                       cwd=case, check=True, capture_output=True)
+        n = read_polymesh(case).cell_centres.shape[0]
+        vol = read_internal_field(t / "V", n)
+        uz = read_internal_field(t / "UMean", n)[:, 2]
+        rc = s["recirculation"]
+        assert rc["total_volume"] == pytest.approx(float(np.sum(vol[uz < 0])), rel=1e-5)
+        listed = sum(z["volume"] for z in rc["zones"]) + rc["small_volume"]
+        assert listed == pytest.approx(rc["total_volume"], rel=1e-9)
+        for z in rc["zones"]:
+            assert z["z_min"] <= z["z_centroid"] <= z["z_max"] and z["volume"] > 0
+    kinds = {z["kind"] for z in summary["b50"]["recirculation"]["zones"]}
+    assert kinds <= {"toroidal", "liner", "central", "piston_step", "piston_top", "port",
+                     "head", "exhaust", "cylinder"}
+
+
+def test_streamline_rotation_runs_on_the_mean_field(report):
+    _, out, summary = report
+    for s in summary.values():
+        sr = s["streamline_rotation"]
+        assert [ln["r_seed"] for ln in sr["lines"]] == [0.2, 0.4, 0.6, 0.8]
+        for ln in sr["lines"]:
+            # a count, or no count and the reason; never both
+            assert (ln["revolutions"] is None) == (ln["reason"] is not None)
+            if ln["revolutions"] is not None:
+                assert math.isfinite(ln["revolutions"]) and ln["z_reached"] >= sr["z_end"]
+    assert (out / "streamline_rotation.png").stat().st_size > 10_000
+
+
+def test_wall_stats_agree_with_the_yplus_function_objects_own_log(report):
+    cases, _, summary = report
+    case = cases[0]
+    ws = read_wall_stats(case, prefer_mean=False)
+    rows = [ln.split() for ln in (case / "postProcessing/yPlus/0/yPlus.dat").read_text()
+            .splitlines() if ln.strip() and not ln.startswith("#")]
+    last = {r[1]: [float(x) for x in r[2:5]] for r in rows if float(r[0]) == pytest.approx(
+        ws.time, abs=1e-6)}
+    assert set(last) == {p.patch for p in ws.patches}
+    for p in ws.patches:
+        a, y = ws.faces[p.patch]
+        y_min, y_max, y_avg = last[p.patch]
+        assert float(y.min()) == pytest.approx(y_min, rel=1e-6)
+        assert p.yplus_max == pytest.approx(y_max, rel=1e-6)
+        assert float(y.mean()) == pytest.approx(y_avg, rel=1e-5)  # the log's mean: by face
+    s = summary["w100"]["wall_stats"]
+    assert s["source"] == "time means from T_1"
+    assert s["all_walls"]["faces"] == sum(p["faces"] for p in s["patches"].values())
+    b = summary["b50"]
+    assert b["wall_stats"] is None and "wall-stats" in b["notes"]["wall_stats"]
+
+
+def test_boundary_layer_rows_are_numbers_or_reasons(report):
+    _, out, summary = report
+    for s in summary.values():
+        bl = s["liner_boundary_layer"]
+        assert [p["z"] for p in bl["planes"]] == s["planes_z_over_R"][1:]
+        for p in bl["planes"]:
+            assert (p["delta_99"] is None) == (p["reason"] is not None)
+            assert 0 < p["y_first"] < 0.1
+    md = (out / "report.md").read_text()
+    for head in ("## Recirculation zones", "## Streamline rotation", "## Liner boundary layer",
+                 "## Wall shear stress and y+"):
+        assert head in md
+    assert "null (not written)" in md  # b50's wall statistics
+    assert (out / "wall_layer.png").stat().st_size > 10_000
