@@ -172,3 +172,41 @@ def test_a_damaged_mean_field_with_the_full_field_figures(base, tmp_path):
     assert main(["report", str(c), "--out", str(out), "--force"]) == 0
     s = json.loads((out / "summary.json").read_text())["case"]
     assert str(_mean_field(c)) in s["notes"]["face_layers"]
+
+
+def test_an_interrupted_report_leaves_nothing_and_exits_143(base, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    c, out = _copy(base, tmp_path)
+    old = _tree(out)
+    proc = subprocess.Popen([sys.executable, "-m", "analysis", "report", str(c), "--out",
+                             str(out), "--force"], stderr=subprocess.PIPE, text=True)
+    # until the temporary sibling exists: the report is being written
+    t0 = time.monotonic()
+    while not any(p.name.startswith(".report.new-") for p in tmp_path.iterdir()):
+        assert proc.poll() is None and time.monotonic() - t0 < 300
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert _tree(out) == old
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "report"]
+
+
+def test_a_case_is_a_convergence_level_measured_on_the_fly(base):
+    import re
+
+    from analysis.convergence_report import load_level
+
+    case, _, good = base
+    lv = load_level(case)
+    assert lv.cells == good["cells"]
+    # the geometry's volume against the mesh's own (checkMesh), whose polygons are inscribed
+    # in the circles: within 1 %, and above it
+    mesh = float(re.search(r"Total volume = ([0-9.eE+-]+)\.\s",
+                           (case / "log.checkMesh").read_text()).group(1))
+    assert mesh < lv.volume == pytest.approx(mesh, rel=0.01)
+    assert lv.summary["swirl_number"] == pytest.approx(good["swirl_number"], rel=1e-12)
