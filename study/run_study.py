@@ -114,6 +114,8 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
     out = runs_dir / run.key
     case = cases / run.key
     spec = spec_of(run)
+    # before the run, not after hours of it: results can go nowhere but the study's own place
+    outdirs.check_replaceable(out, f"results of {run.key}", "study", force=True)
     if reanalyse:
         # Only the analysis: never the solver, and the source need not exist any more.
         if not _finished(case):

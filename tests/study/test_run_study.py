@@ -130,6 +130,11 @@ def test_a_directory_that_is_not_a_study_run_is_never_replaced(finished, tmp_pat
     assert run_study.main(args) == 2
     assert "not a study run's results" in capsys.readouterr().err
     assert _tree(mine) == {"draft.md": hashlib.sha1(b"mine").hexdigest()}
+    # a run is refused before its solver starts, not when its results are published
+    t0 = time.monotonic()
+    assert run_study.main([*args[:4], "--cases", str(tmp_path / "fresh"), "--results",
+                           str(runs)]) == 2
+    assert time.monotonic() - t0 < 30 and not (tmp_path / "fresh" / "tiny").exists()
     with pytest.raises(OutDirError):
         run_study._publish(_run(), run_study.spec_of(_run()), finished, mine, None, None, None)
     shutil.rmtree(mine)
