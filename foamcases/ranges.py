@@ -5,13 +5,13 @@ R is the cylinder radius, T_0 a mapped case's start."""
 from __future__ import annotations
 
 from .spec import (
+    ALL_MODELS,
     CELLS_PER_RANK_MIN,
     CO_MIN,
     L_C_MAX_OVER_R,
     L_E_MAX_OVER_R,
     MAX_CELLS,
     MAX_STEPS,
-    MODELS,
     PRESETS,
     RESOLUTION_MAX,
     SCALE_RANGE,
@@ -32,7 +32,7 @@ RANGES: dict[str, str] = {
     "V_r_i": "> 0, with R_i in (1.05 R, 20 R]",
     "V_theta_i": ">= 0, with S_d in [0.01, 2]",
     "inlet_intensity": "[0, 0.3]",
-    "model": "one of " + ", ".join(MODELS),
+    "model": "one of " + ", ".join(ALL_MODELS),
     "mesh": "one of " + ", ".join(PRESETS),
     "resolution": f"8 integers n_t,n_ra,n_rb,n_rc,n_zl,n_zp,n_zc,n_ze, each in [1, "
                   f"{RESOLUTION_MAX}] (n_t >= 2)",

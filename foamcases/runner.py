@@ -98,7 +98,9 @@ def _next_log(case: Path, name: str) -> Path:
 
 def _exit_text(rc: int) -> str:
     if rc < 0:
-        return f"was killed by {signal.Signals(-rc).name} (not by this runner)"
+        sig = signal.Signals(-rc)
+        what = ", a floating point exception" if sig == signal.SIGFPE else ""
+        return f"exited with code {rc} (ended by {sig.name}{what}, not by this runner)"
     return f"exited with code {rc}"
 
 

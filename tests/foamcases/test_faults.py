@@ -184,7 +184,7 @@ def test_a_killed_solver_stops_the_run_with_the_reason(tmp_path, mesh, capsys):
     os.kill(solver, signal.SIGKILL)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 1 and "Traceback" not in err
-    assert "pisoFoam was killed by SIGKILL (not by this runner)" in err
+    assert "pisoFoam exited with code -9 (ended by SIGKILL, not by this runner)" in err
     assert f"{case / 'log.pisoFoam'}:" in err  # the log's place
     assert latest_time(case) >= written > 0 and (case / "log.pisoFoam").exists()
     last = _history(case)[-1]
@@ -192,7 +192,7 @@ def test_a_killed_solver_stops_the_run_with_the_reason(tmp_path, mesh, capsys):
     assert last["log"] == "log.pisoFoam" and last["steps"] == _steps_in(case / "log.pisoFoam")
     assert main(["info", str(case)]) == 0
     out = capsys.readouterr().out
-    assert "last status failed" in out and "pisoFoam was killed by SIGKILL" in out
+    assert "last status failed" in out and "ended by SIGKILL" in out
 
 
 def test_a_killed_runner_takes_its_solver_along_and_a_cut_log_is_named(tmp_path, mesh):
