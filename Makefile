@@ -13,7 +13,7 @@ export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export MPLBACKEND := Agg
 
-.PHONY: all setup openfoam venv models demo test lint bench clean-demo study study-resume study-report
+.PHONY: all setup openfoam slurm venv models demo test lint bench clean-demo study study-resume study-report
 
 all: setup
 
@@ -24,6 +24,13 @@ openfoam: /usr/bin/pisoFoam
 /usr/bin/pisoFoam:
 	$(SUDO) apt-get update
 	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends openfoam openmpi-bin g++ make dpkg-dev
+
+# A private single-node Slurm for the job-script tests (tests/jobs: started and stopped by the
+# tests themselves, in a temporary directory).
+slurm: /usr/sbin/slurmctld
+/usr/sbin/slurmctld:
+	$(SUDO) apt-get update
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends slurm-wlm munge
 
 venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
@@ -47,7 +54,7 @@ demo: setup
 lint: venv
 	$(VPY) -m ruff check foamcases analysis hrsph_ref outdirs study tests benchmarks docs
 
-test: setup lint
+test: setup slurm lint
 	$(VPY) -m pytest -q -ra
 
 # Benchmarks: each writes its tables and figures into benchmarks/results/ (see README).

@@ -6,12 +6,17 @@
 #SBATCH --ntasks=@{np}
 #SBATCH --time=@{wall_limit}
 #SBATCH --output=slurm-%j.out
+#
+# The steps are Allrun's. Its ranks start with mpirun by default, which works with any Open MPI
+# inside an allocation (Debian's Open MPI has no Slurm PMI support, so srun cannot start them).
+# Where the site's MPI has PMIx: sbatch --export=ALL,LAUNCHER=srun job.slurm
 
 # module load openfoam/v1912   # or source your OpenFOAM v1912 bashrc
 export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
-cd "$SLURM_SUBMIT_DIR" || exit 1
-[ -f constant/polyMesh/faces ] || blockMesh > log.blockMesh 2>&1 || exit 1
-checkMesh > log.checkMesh 2>&1 || exit 1
-[ -d processor0 ] || decomposePar > log.decomposePar 2>&1 || exit 1
-srun pisoFoam -parallel > log.pisoFoam 2>&1 || exit 1
-reconstructPar -newTimes > log.reconstructPar 2>&1
+export LAUNCHER="${LAUNCHER:-mpirun}"
+if [ -n "${SLURM_NTASKS:-}" ] && [ "$SLURM_NTASKS" != @{np} ]; then
+    echo "the case is decomposed for @{np} ranks, the job has $SLURM_NTASKS tasks" >&2
+    exit 2
+fi
+cd "${SLURM_SUBMIT_DIR:-${0%/*}}" || exit 1
+exec ./Allrun
