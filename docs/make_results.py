@@ -154,7 +154,12 @@ class Results:
 
     # -- tables --------------------------------------------------------------------------------
     def table(self, name: str) -> str:
-        return TABLES[name](self)
+        text = TABLES[name](self)
+        if name in PENAL_LABELS:
+            secs = sorted({self.pen(k).section for k in PENAL_LABELS[name]})
+            text += ("\n\nRe-run: `python benchmarks/hrsph_penalisation.py --sections "
+                     + " ".join(secs) + "`.")
+        return text
 
 
 def order(ns: list[float], errs: list[float]) -> float:
@@ -272,23 +277,32 @@ def _interpolation(r: Results) -> str:
                      "NumPy reference"], rows, "llrrr")
 
 
+PENAL_LABELS = {
+    "poiseuille": [f"pois_{m}_{n}" for m in ("heaviside", "smooth") for n in (32, 64, 128, 256)],
+    "cylinder": ["cyl_re1_50", "cyl_re1_100", "cyl_re1_200", "cyl_re1_32_a2e-4",
+                 "cyl_re1_50_a2e-4", "cyl_re1_100_a2e-4"],
+    "cavity": ["cav_re100_64", "cav_re100_100", "cav_re100_200", "cav_re1000_100",
+               "cav_re1000_200", "cav_re10000_100"],
+    "acoustic": ["ac_300", "ac_600"],
+    "pipe": ["pipe_heaviside_24", "pipe_heaviside_32", "pipe_heaviside_48", "pipe_smooth_24",
+             "pipe_smooth_32"],
+}
+
+
 def _poiseuille(r: Results) -> str:
     rows = []
-    for mask in ("heaviside", "smooth"):
-        for n in (32, 64, 128, 256):
-            d = r.pen(f"pois_{mask}_{n}")
-            rows.append([str(n), mask, f"{d.linf_end:.3g}", f"{d.l2_end:.3g}",
-                         f"{d.wall_shift_cells_end:+.2f}",
-                         f"{d.drag_x_end:.3f}", str(d.steps),
-                         wall(d.wall_seconds)])
+    for label in PENAL_LABELS["poiseuille"]:
+        d = r.pen(label)
+        rows.append([str(d.n), d.mask, f"{d.linf_end:.3g}", f"{d.l2_end:.3g}",
+                     f"{d.wall_shift_cells_end:+.2f}", f"{d.drag_x_end:.3f}", str(d.steps),
+                     wall(d.wall_seconds)])
     return md_table(["n", "mask", "L_inf / U", "L2 / U", "wall shift (cells, + wider)",
                      "drag / (G fluid mass)", "steps", "wall s"], rows, "llrrrrrr")
 
 
 def _cylinder(r: Results) -> str:
     rows = []
-    for label in ("cyl_re1_50", "cyl_re1_100", "cyl_re1_200", "cyl_re1_32_a2e-4",
-                  "cyl_re1_50_a2e-4", "cyl_re1_100_a2e-4"):
+    for label in PENAL_LABELS["cylinder"]:
         d = r.pen(label)
         rows.append([str(d.n), f"{d.alpha:g}", f"{d.u_mean_end:.3f}",
                      f"{d.drag_over_body_force:.3f}", f"{d.drag_coefficient:.2f}",
@@ -302,8 +316,7 @@ def _cylinder(r: Results) -> str:
 
 def _cavity(r: Results) -> str:
     rows = []
-    for label in ("cav_re100_64", "cav_re100_100", "cav_re100_200", "cav_re1000_100",
-                  "cav_re1000_200", "cav_re10000_100"):
+    for label in PENAL_LABELS["cavity"]:
         d = r.pen(label)
         rows.append([f"{d.re:g}", str(d.n), f"{d.t:g}", f"{d.u_rms_diff:.3g}",
                      f"{d.u_max_diff:.3g}", f"{d.v_rms_diff:.3g}", f"{d.v_max_diff:.3g}",
@@ -317,7 +330,7 @@ def _cavity(r: Results) -> str:
 
 def _acoustic(r: Results) -> str:
     rows = []
-    for label in ("ac_300", "ac_600"):
+    for label in PENAL_LABELS["acoustic"]:
         d = r.pen(label)
         rows.append([str(d.n), f"{d.length / d.n:.4f}",
                      *(f"{d[k]:.2f}" for k in ("err_90_direct", "err_90_reflected",
@@ -330,8 +343,7 @@ def _acoustic(r: Results) -> str:
 
 def _pipe(r: Results) -> str:
     rows = []
-    for label in ("pipe_heaviside_24", "pipe_heaviside_32", "pipe_heaviside_48",
-                  "pipe_smooth_24", "pipe_smooth_32"):
+    for label in PENAL_LABELS["pipe"]:
         d = r.pen(label)
         rows.append([str(d.n), d.mask, f"{d.linf_end:.3f}", f"{d.u_centre_end:.3f}",
                      f"{d.wall_shift_cells_end:+.2f}", f"{d.curvature_ratio_end:.4f}",
@@ -352,15 +364,17 @@ def _dsl(r: Results) -> str:
     for label, name in names.items():
         d = r.dsl(label)
         if d.status != "completed":
-            rows.append([name, f"{d.t_end:g}", failed_at(d), "", "", "", "", "", wall(d.wall_s)])
+            rows.append([name, f"{d.t_end:g}", failed_at(d), "", "", "", "", "", wall(d.wall_s),
+                         f"`{label}`"])
             continue
         second = "" if d.second_core_max is None else f"{d.second_core_max:.2f}"
         rows.append([name, f"{d.t_end:g}", fmt(d.spurious_vortex), second,
                      f"{d.mu_eff_ratio_t1:.4f}", _signed_pct(d.get("E_err_t1")),
-                     _signed_pct(d.get("Z_err_t1")), d.get("reference", ""), wall(d.wall_s)])
+                     _signed_pct(d.get("Z_err_t1")), d.get("reference", ""), wall(d.wall_s),
+                     f"`{label}`"])
     return md_table(["run", "t_end", "spurious vortex", "strongest second core",
                      "mu_eff/mu at t = 1", "E_k(1) error", "enstrophy(1) error", "against",
-                     "wall s"], rows, "lrlrrrrlr")
+                     "wall s", "label"], rows, "lrlrrrrlrl")
 
 
 def _signed_pct(v: float | None) -> str:
@@ -393,14 +407,14 @@ def _tg3d(r: Results) -> str:
         run = f"{wall(d.wall_s)} s, {d.steps} steps, {d.threads} thread(s)"
         if d.status != "completed":
             rows.append([name, _failure(d), "", f"{pct(d.E_err_max, '.1f')} up to then", "", "",
-                         run])
+                         run, f"`{label}`"])
             continue
         rows.append([name, f"{d.eps_peak:.5f} ({d.eps_peak_t:.2f})", f"{d.E_k_end:.5f}",
                      pct(d.get("E_err_max"), ".1f"), pct(d.get("eps_err_max"), ".0f"),
-                     f"{d.mu_eff_ratio_peak:.4g}", run])
+                     f"{d.mu_eff_ratio_peak:.4g}", run, f"`{label}`"])
     return md_table(["run", "peak -dE/dt (t)", "E_k(20)", "max E_k error (of E(0))",
-                     "max dissipation error (of peak)", "mu_eff/mu at peak", "cost"], rows,
-                    "lllrrrl")
+                     "max dissipation error (of peak)", "mu_eff/mu at peak", "cost", "label"],
+                    rows, "lllrrrll")
 
 
 def _failure(d: Row) -> str:
@@ -434,9 +448,9 @@ def _tg3d_32(r: Results) -> str:
         t2 = f"{d.eps_ratio_t2:.2f}" if d.get("eps_ratio_t2") is not None else _failure(d)
         rows.append([name, f"{d.filter:g}", f"{d.acoustic_cfl:g}", f"{d.ma:g}",
                      f"{d.eps_ratio_t1:.2f}", t2,
-                     pct(d.E_err_max, ".1f") if done else _failure(d)])
+                     pct(d.E_err_max, ".1f") if done else _failure(d), f"`{label}`"])
     return md_table(["32^3 run", "filter", "c dt / h", "Ma", "t = 1", "t = 2",
-                     "max E_k error (of E(0))"], rows, "lrrrrrl")
+                     "max E_k error (of E(0))", "label"], rows, "lrrrrrll")
 
 
 ISO_NAMES = {
@@ -458,9 +472,10 @@ def _isotropic(r: Results) -> str:
     for label, name in ISO_NAMES.items():
         d = r.iso(label)
         rows.append([name, _iso_verdict(d.verdict), f"{d.E_k_end:.4g}", f"{d.tail_slope_end:.2f}",
-                     f"{d.lagrangian_cfl_max:.3f}", f"{wall(d.wall_s)} s, {d.steps} steps"])
+                     f"{d.lagrangian_cfl_max:.3f}", f"{wall(d.wall_s)} s, {d.steps} steps",
+                     f"`{label}`"])
     return md_table(["64^3 run", "verdict", "E_k(end)", "tail slope at the end",
-                     "max Lagrangian CFL", "cost"], rows, "llrrrl")
+                     "max Lagrangian CFL", "cost", "label"], rows, "llrrrll")
 
 
 def _iso_verdict(verdict: str) -> str:
