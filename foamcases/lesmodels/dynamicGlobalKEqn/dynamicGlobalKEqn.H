@@ -29,7 +29,9 @@ Class
 
 Description
     Dynamic one-equation eddy-viscosity model with domain-averaged
-    coefficients (DOEM; OpenFOAM 1.6 dynOneEqEddy with a volume-weighted mean).
+    coefficients (DOEMvw: after OpenFOAM 1.6 dynOneEqEddy, with a
+    volume-weighted mean, M = 2 Delta (...), Ce from the test-scale
+    dissipation and Ck clipped at 0; dynOneEqEddy is the 1.6 model itself).
 
     Sub-grid kinetic energy k from the transport equation of kEqn:
         ddt(k) + div(phi, k) - laplacian(nu + nut, k)
@@ -46,7 +48,7 @@ Description
     <x> = gSum(V x)/gSum(V), the volume-weighted mean over all cells (and all
     processors), so Ck is one number per time step. With this sign of M
     (tau_dev = -2 Ck Delta sqrt(k) D), L = Ck M and Ck > 0 is dissipative; the
-    issue's form -<L M'>/<M' M'> is the same with M' = -M.
+    form -<L M'>/<M' M'> gives the same with M' = -M.
 
     Ce from the dissipation of the test-scale energy (as dynamicKEqn's local
     formula), averaged the same way:
