@@ -29,8 +29,11 @@ def _atomic(path: Path, write) -> None:
     try:
         write(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         tmp.unlink(missing_ok=True)
+        if isinstance(err, OSError) and err.errno is not None:
+            # the file the user knows, not its temporary name
+            raise OSError(err.errno, err.strerror, str(path)) from err
         raise
 
 

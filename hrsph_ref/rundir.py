@@ -62,6 +62,29 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _busy(out: Path, path: Path, holder: Mapping[str, Any]) -> LockError:
+    return LockError(f"--out {out} is being written by {_describe(holder)} (lock {path}): "
+                     "wait for that run to end, or stop it first")
+
+
+def holder(out: Path) -> dict[str, Any] | None:
+    """Who holds out's lock now (the lock file's content), or None."""
+    path = lock_path(out)
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return _read(fd)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
 @contextlib.contextmanager
 def locked(out: Path, log: Callable[[str], None] = _log) -> Iterator[Path]:
     """Hold out's lock for the body; LockError if a live process holds it."""
@@ -72,10 +95,9 @@ def locked(out: Path, log: Callable[[str], None] = _log) -> Iterator[Path]:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = _read(fd)
+            who = _read(fd)
             os.close(fd)
-            raise LockError(f"--out {out} is being written by {_describe(holder)} (lock "
-                            f"{path}): wait for that run to end, or stop it first") from None
+            raise _busy(out, path, who) from None
         # The holder before us may have removed the file between our open and our flock:
         # then we hold a lock on a file nobody else sees; open the path again.
         try:
@@ -93,8 +115,11 @@ def locked(out: Path, log: Callable[[str], None] = _log) -> Iterator[Path]:
         me = {"pid": os.getpid(), "host": socket.gethostname(),
               "command": " ".join(sys.argv) or "python",
               "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, (json.dumps(me) + "\n").encode(), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (json.dumps(me) + "\n").encode(), 0)
+        except OSError:  # a full disk: the flock still holds, only the holder's name is lost
+            pass
         yield path
     finally:
         with contextlib.suppress(OSError):
@@ -109,6 +134,9 @@ def check(out: Path | str, resume: bool, force: bool) -> Path:
         raise ValueError("--resume and --force exclude each other: --resume continues the "
                          "run in --out, --force replaces it")
     p = outdirs.check_target(out, "--out")
+    who = holder(p)
+    if who is not None:  # first: what is in --out is another run's, still going
+        raise _busy(p, lock_path(p), who)
     if resume:
         if not (p / output.CHECKPOINT).is_file():
             raise ValueError(f"resume: there is no checkpoint {p / output.CHECKPOINT}")
