@@ -206,3 +206,82 @@ def test_a_full_disk_fails_the_run_and_keeps_the_last_good_checkpoint(tmp_path):
         assert r.returncode == 0, r.stderr[-800:]
         done = summary(out)
         assert done["status"] == "completed" and done["steps"] == meta["step"] + 20
+
+
+# A benchmark script's own run loop, on a small run in a temporary directory, under the exit
+# handling its __main__ uses (process.main_exit).
+BENCH = """
+import importlib.util, sys
+from pathlib import Path
+from hrsph_ref import process
+spec = importlib.util.spec_from_file_location("bench", {script!r})
+bench = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(bench)
+tmp = Path({tmp!r})
+{body}
+"""
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def start_bench(script: str, tmp: Path, body: str) -> subprocess.Popen:
+    code = BENCH.format(script=str(ROOT / "benchmarks" / script), tmp=str(tmp), body=body)
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=ENV)
+
+
+def test_hardcases_benchmark_exits_143_on_two_sigterms_with_the_runs_checkpoint(tmp_path):
+    body = """bench.RUNS = tmp
+sys.exit(process.main_exit(lambda: bench._run(
+    "tg", "taylor-green-2d", {"n": 32, "t_end": 50.0}, "sph", {"checkpoint_every": 0.05})))"""
+    out = tmp_path / "tg"
+    p = start_bench("hrsph_hardcases.py", tmp_path, body)
+    wait_for_steps(p, out)
+    p.send_signal(signal.SIGTERM)
+    time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    code, err = finish(p)
+    assert code == 143 and "Traceback" not in err, err[-800:]
+    s = summary(out)
+    assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
+    assert output.load_meta(out / output.CHECKPOINT)["step"] == s["steps"] > 0
+    # the same command resumes it (can_resume: an interrupted run of the same parameters)
+    assert output.can_resume(out, s["parameters"])
+
+
+def test_penalisation_benchmark_exits_130_on_sigint_keeping_the_checkpoint(tmp_path):
+    body = """bench.RESULTS = tmp
+from hrsph_ref.params import SolverParams
+bench.SolverParams = lambda: SolverParams(checkpoint_every=0.05)  # a checkpoint to wait for
+bench._plan = lambda quick: {"poiseuille": [("p", "poiseuille", {"n": 16, "t_end": 50.0})]}
+sys.exit(process.main_exit(lambda: bench.run_sections(["poiseuille"], True)))"""
+    out_dir = tmp_path / "hrsph_penal_quick"
+    out = out_dir / "hrsph_penal_runs" / "p"
+    p = start_bench("hrsph_penalisation.py", tmp_path, body)
+    wait_for_steps(p, out)
+    p.send_signal(signal.SIGINT)
+    code, err = finish(p)
+    assert code == 130 and "Traceback" not in err, err[-800:]
+    s = summary(out)
+    assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGINT"
+    # not a result: no row stored, and the state kept for the same command to resume
+    assert not (out_dir / "hrsph_penal_results.json").exists()
+    assert output.load_meta(out / output.CHECKPOINT)["step"] == s["steps"] > 0
+
+
+def test_main_exit_codes():
+    from hrsph_ref import process
+
+    def stopped():
+        raise process.Interrupted(signal.SIGTERM)
+
+    def refused():
+        raise ValueError("n = 4 is out of range")
+
+    assert process.main_exit(lambda: None) == 0
+    assert process.main_exit(lambda: 3) == 3
+    assert process.main_exit(stopped) == 143
+    assert process.main_exit(refused) == 2
+    with pytest.raises(process.Interrupted) as e:
+        process.stop_if_interrupted({"status": "interrupted"})
+    assert e.value.signum == signal.SIGINT  # no signal came: Ctrl-C's
+    assert process.stop_if_interrupted({"status": "completed"}) == {"status": "completed"}
