@@ -101,10 +101,16 @@ def raise_pending() -> None:
         raise Interrupted(_state.signum)
 
 
+try:  # looked up here, so that the child between fork and exec only calls it
+    _prctl = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):  # not Linux: a killed runner's step then runs on
+    _prctl = None
+
+
 def _die_with_parent() -> None:
     # Runs in the child between fork and exec: a SIGKILLed runner still takes its step along.
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    if _prctl is not None:
+        _prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def start(cmd: list[str], cwd: Path, log: IO, env: dict[str, str]) -> subprocess.Popen:
