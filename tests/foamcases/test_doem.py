@@ -241,20 +241,24 @@ def _uniform(case: Path, time: str, name: str, mesh: ofr.Mesh) -> float:
     return float(f.i[0])
 
 
-def check_coefficients(run: Run, mesh: ofr.Mesh, v: Variant, les_model: str) -> dict[str, float]:
-    """Written Ck and Ce against the recomputed ones; returns the numbers compared."""
-    last, prev = read_fields(run.case, LAST, mesh), read_fields(run.case, PREV, mesh)
-    ck, ce = _uniform(run.case, LAST, "Ck", mesh), _uniform(run.case, LAST, "Ce", mesh)
+def check_coefficients(run: Run, mesh: ofr.Mesh, v: Variant, les_model: str,
+                       steps: int = N_STEPS) -> dict[str, float]:
+    """Written Ck and Ce of the last step against the recomputed ones; returns them."""
+    t_last, t_prev = f"{steps * DT:g}", f"{(steps - 1) * DT:g}"
+    last, prev = read_fields(run.case, t_last, mesh), read_fields(run.case, t_prev, mesh)
+    ck, ce = _uniform(run.case, t_last, "Ck", mesh), _uniform(run.case, t_last, "Ce", mesh)
     ck_ref = ref_ck(mesh, last.U, last.k, v)
     ce_ref = ref_ce(mesh, last.U, prev.k, prev.nut, v)
     assert ck == pytest.approx(ck_ref, rel=RTOL)
     assert ce == pytest.approx(ce_ref, rel=RTOL)
+    # the order matters and is resolved: ce from this step's k and nut would be another number
+    assert abs(ref_ce(mesh, last.U, last.k, last.nut, v) / ce - 1.0) > 10 * RTOL
     # nut = ck sqrt(k) Delta with the written ck, in every cell
     np.testing.assert_allclose(
         last.nut.i, ck * np.sqrt(last.k.i) * ofr.cube_root_vol_delta(mesh), rtol=RTOL
     )
     lines = logged(run, les_model)
-    assert len(lines) >= N_STEPS
+    assert len(lines) >= steps
     assert lines[-1][0] == pytest.approx(ck, rel=1e-5)
     assert lines[-1][1] == pytest.approx(ce, rel=1e-5)
     if lines[-1][2] is not None:  # the ck inside ce: from the k before the solve
@@ -317,8 +321,9 @@ def test_coefficients_on_two_ranks(base_case: Path, mesh: ofr.Mesh, les_model: s
     # the filters and gradients cross the processor boundary and the means run over both
     # ranks (gAverage counts the cells of both), so the reconstructed fields still give the
     # serial formulas' values
-    run = run_variant(base_case, f"{les_model}_np2", les_model, "", ranks=2)
-    got = check_coefficients(run, mesh, variant, les_model)
+    # 30 steps: ck has left the start-up's small values (|ck| > 1e-3) by then
+    run = run_variant(base_case, f"{les_model}_np2", les_model, "", ranks=2, steps=30)
+    got = check_coefficients(run, mesh, variant, les_model, steps=30)
     assert abs(got["ck"]) > 1e-3
 
 

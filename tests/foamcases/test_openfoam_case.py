@@ -26,7 +26,7 @@ CASES = {
     "open100_LDOEM_np2": {"opening": 1.0, "model": "LDOEM", "np": 2},
     "open50_OEM": {"opening": 0.5, "model": "OEM"},
     "open50_LDOEM": {"opening": 0.5, "model": "LDOEM"},
-    "open100_DOEM": {"opening": 1.0, "model": "DOEM"},
+    "open100_DOEMvw": {"opening": 1.0, "model": "DOEMvw"},
     "open50_MSM": {"opening": 0.5, "model": "MSM"},
 }
 
@@ -229,9 +229,10 @@ def test_inlet_turbulence_intensity_is_white_noise_about_the_mean(tmp_path):
 
 
 def test_doem_coefficient_is_one_value_and_ldoem_varies(runs):
-    # DOEM averages over the whole domain: one Ck per step, the same in every cell;
-    # v1912's dynamicKEqn (LDOEM) is local. nut = Ck sqrt(k) Delta for both.
-    for name, uniform in (("open100_DOEM", True), ("open50_LDOEM", False)):
+    # DOEMvw averages over the whole domain: one Ck per step, the same in every cell;
+    # v1912's dynamicKEqn (LDOEM) is local. nut = Ck sqrt(k) Delta for both. (DOEM, the
+    # unclipped OpenFOAM 1.6 model, is tested in test_doem.py.)
+    for name, uniform in (("open100_DOEMvw", True), ("open50_LDOEM", False)):
         spec, case, _ = runs[name]
         reader = _reader(case)
         reader.set_active_time_value(reader.time_values[-1])
@@ -242,7 +243,7 @@ def test_doem_coefficient_is_one_value_and_ldoem_varies(runs):
         live = k > 1e-8
         ck = nut[live] / (np.sqrt(k[live]) * delta[live])
         if uniform:
-            # This early in the run the flow has not developed and DOEM's least-squares Ck is
+            # This early in the run the flow has not developed and DOEMvw's least-squares Ck is
             # clipped at 0 (on a developed field it is about 0.003-0.006 here); the value
             # against an independent recomputation is tested in test_lesmodels.py.
             written = np.asarray(mesh.cell_data["Ck"])
