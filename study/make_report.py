@@ -72,7 +72,7 @@ def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
     out = {}
     for d in sorted(runs_dir.iterdir()) if runs_dir.is_dir() else []:
         sj = d / "summary.json"
-        if not sj.exists():
+        if d.name.startswith(".") or not sj.exists():  # .NAME.new/.old-PID: a swap under way
             continue
         summary = json.loads(sj.read_text())[d.name]
         r = StudyRun(d.name, d, summary, json.loads((d / "study_run.json").read_text()),
@@ -90,11 +90,11 @@ def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
 
 def load_failures(runs_dir: Path = RUNS) -> list[dict]:
     """Runs whose solver failed (diverged): a result of the study, not an error."""
-    return [json.loads(p.read_text()) for p in sorted(runs_dir.glob("*/failure.json"))]
+    return [json.loads(p.read_text()) for p in sorted(runs_dir.glob("[!.]*/failure.json"))]
 
 
 def load_stability(runs_dir: Path = RUNS) -> list[dict]:
-    out = [json.loads(p.read_text()) for p in sorted(runs_dir.glob("*/stability.json"))]
+    out = [json.loads(p.read_text()) for p in sorted(runs_dir.glob("[!.]*/stability.json"))]
     return sorted(out, key=lambda s: s["max_co"])
 
 
@@ -541,6 +541,8 @@ class MeshStudy:
 def load_studies(runs_root: Path = RUNS) -> list[MeshStudy]:
     out = []
     for d in sorted(runs_root.iterdir()) if runs_root.is_dir() else []:
+        if d.name.startswith("."):
+            continue
         runs = load_runs(d)
         if runs:
             out.append(MeshStudy(d.name, runs, load_stability(d)))

@@ -26,6 +26,7 @@ import outdirs
 from analysis.report import write_report_into
 from foamcases.dictionaries import write_case
 from foamcases.initial import check_source
+from foamcases.lock import LockError
 from foamcases.runner import RunError, run_case
 from foamcases.spec import PRESET_SCALE, CaseSpec, Resolution
 
@@ -291,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"interrupted by {signal.Signals(signum).name}{where}; results published so "
               "far are kept (make study-resume continues)", file=sys.stderr, flush=True)
         return INTERRUPTED[signum]
-    except outdirs.OutDirError as exc:
+    except (outdirs.OutDirError, LockError) as exc:  # a foreign directory, a case in use
         print(f"error: {exc}", file=sys.stderr)
         return 2
     finally:

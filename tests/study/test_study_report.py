@@ -118,3 +118,19 @@ def test_fit_and_separation_rows_are_the_summaries(mesh):
         name = line[2:].split(":")[0]
         length = summaries[name]["separation_length_over_R"]
         assert line.split(": ")[1].startswith(f"{length:.3g} " if length is not None else "n/a")
+
+
+def test_a_swap_left_half_done_is_not_read_as_a_run(tmp_path):
+    # A crash between the two renames of a results swap leaves .NAME.old-PID beside NAME: the
+    # report reads NAME alone, and the half-swapped copy does not count twice.
+    import shutil
+
+    mesh = tmp_path / "tiny"
+    src = STUDY / "runs" / "tiny" / "open100_LDOEM"
+    shutil.copytree(src, mesh / "open100_LDOEM")
+    shutil.copytree(src, mesh / ".open100_LDOEM.old-123")
+    runs = make_report.load_runs(mesh)
+    assert list(runs) == ["open100_LDOEM"]
+    assert runs["open100_LDOEM"].summary["swirl_number"] == \
+        json.loads((src / "summary.json").read_text())["open100_LDOEM"]["swirl_number"]
+    assert [s.mesh for s in make_report.load_studies(tmp_path)] == ["tiny"]
