@@ -114,3 +114,84 @@ def test_boundary_layer_rows_are_numbers_or_reasons(report):
         assert head in md
     assert "null (not written)" in md  # b50's wall statistics
     assert (out / "wall_layer.png").stat().st_size > 10_000
+
+
+def test_plane_series_pod_and_core_motion(report):
+    """POD's first energy share against the largest eigenvalue of the snapshots' temporal
+    correlation matrix (Sirovich's method, computed here directly), the samples against
+    the folders written every PLANE_SERIES_T, and the wander against the centres' CSV."""
+    from analysis.planeseries import read_plane_series
+
+    cases, out, summary = report
+    case = cases[0]
+    s = summary["w100"]
+    folders = sorted((case / "postProcessing/planeSeries").iterdir(), key=lambda d: float(d.name))
+    spec = json.loads((case / "case.json").read_text())["spec"]
+    # written from T_1 to T_2 every PLANE_SERIES_T (at the first step past each multiple)
+    assert len(folders) == pytest.approx((spec["T_2"] - spec["T_1"]) / PLANE_SERIES_T + 1, abs=1)
+    for name in ("z1", "z3"):
+        ps = read_plane_series(case, name)
+        fl = ps.U - ps.U.mean(axis=0)
+        c = np.einsum("ifk,jfk,f->ij", fl, fl, ps.area) / fl.shape[0]
+        lam = np.linalg.eigvalsh(c)[::-1]
+        assert s["pod"][name]["energy_fraction"][0] == pytest.approx(lam[0] / lam.sum(),
+                                                                      rel=1e-6)
+        assert s["pod"][name]["samples"] == len(folders)
+        w = s["vortex_core_motion"][name]
+        xy = np.loadtxt(out / f"w100_vortex_centre_{name}.csv", delimiter=",", skiprows=1)
+        assert w["samples"] == xy.shape[0] == len(folders)
+        d = np.hypot(xy[:, 1] - xy[:, 1].mean(), xy[:, 2] - xy[:, 2].mean())
+        assert w["rms_radius"] == pytest.approx(np.sqrt(np.mean(d**2)), rel=1e-5)
+        # one bin of Welch segments of half the record, resampled onto its median step
+        dt = float(np.median(np.diff(xy[:, 0])))
+        n_grid = round((xy[-1, 0] - xy[0, 0]) / dt) + 1
+        assert w["St_resolution"] == pytest.approx(2.0 / (max(n_grid // 2, 8) * dt), rel=1e-3)
+    assert summary["b50"]["pod"] is None and "plane-series" in summary["b50"]["notes"]["pod"]
+
+
+def test_resolution_against_openfoams_own_fields(report):
+    """k_res from UPrime2Mean and k_sgs = kMean read with the ascii reader (OpenFOAM's order
+    xx xy xz yy yz zz), weighted by writeCellVolumes' V; the monitor's intensity from its
+    series' variances."""
+    import subprocess
+
+    from analysis.facelayers import read_internal_field, read_polymesh
+    from analysis.readers import read_probe
+
+    cases, _, summary = report
+    for case in cases:
+        s = summary[case.name]
+        t = max((d for d in case.iterdir() if d.name.replace(".", "").isdigit()),
+                key=lambda d: float(d.name))
+        if not (t / "V").exists():
+            subprocess.run(["postProcess", "-func", "writeCellVolumes", "-time", t.name],
+                           cwd=case, check=True, capture_output=True)
+        n = read_polymesh(case).cell_centres.shape[0]
+        vol = read_internal_field(t / "V", n)
+        r2 = read_internal_field(t / "UPrime2Mean", n)
+        k_res = 0.5 * (r2[:, 0] + r2[:, 3] + r2[:, 5])
+        k_sgs = read_internal_field(t / "kMean", n)
+        m = k_sgs / (k_res + k_sgs)
+        d = s["resolution"]["domain"]
+        assert d["k_res_volume_mean"] == pytest.approx(np.sum(k_res * vol) / vol.sum(), rel=1e-4)
+        assert d["k_sgs_volume_mean"] == pytest.approx(np.sum(k_sgs * vol) / vol.sum(), rel=1e-4)
+        assert d["volume_fraction_M_above"] == pytest.approx(
+            np.sum(vol[m > 0.2]) / vol.sum(), abs=1e-3)
+        tp, u = read_probe(case, "U")
+        T = tp / 10.0
+        win = (T >= 0.02) & (T <= 0.06 + 1e-9)
+        k = 0.5 * np.sum(u[win].var(axis=0))
+        mt = s["monitor_turbulence"]
+        assert mt["k"] == pytest.approx(k, rel=1e-9)
+        assert mt["intensity"] == pytest.approx(np.sqrt(2 * k / 3) / np.linalg.norm(
+            u[win].mean(axis=0)), rel=1e-9)
+
+
+def test_every_feature_is_a_record_or_null_with_its_reason(report):
+    from analysis.features import KEYS, PLANE_KEYS
+
+    _, _, summary = report
+    for name, s in summary.items():
+        for key in KEYS + PLANE_KEYS:
+            assert s[key] is not None or s["notes"].get(key), (name, key)
+        json.dumps(s, allow_nan=False)  # finite numbers only
