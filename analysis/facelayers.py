@@ -90,16 +90,19 @@ def read_polymesh(case: Path) -> PolyMesh:
         raise MissingData(f"{pm}: faces ({n_f}), owner ({n_own}) and neighbour ({n_nb}) "
                           "do not fit together")
     centres, areas = _fan(points, faces)
-    ncell = int(owner.max()) + 1
-    # A cell's centre as the mean of its face centres: for a hexahedron that is the mean of
-    # its vertices, and for one extruded along z its centroid's z exactly.
+    # After local refinement a cell may own no face (it is every face's neighbour).
+    ncell = int(max(owner.max(), neighbour.max(initial=0))) + 1
+    # A cell's centre as the area-weighted mean of its face centres: for a cell extruded
+    # along z its centroid's z exactly, and a face split into four by a refined neighbour
+    # weighs as the one face it was.
     cc = np.zeros((ncell, 3))
     cnt = np.zeros(ncell)
-    for cells, fc in ((owner, centres), (neighbour, centres[:n_nb])):
-        np.add.at(cc, cells, fc)
-        np.add.at(cnt, cells, 1.0)
+    mag = np.linalg.norm(areas, axis=1)
+    for cells, fc, w in ((owner, centres, mag), (neighbour, centres[:n_nb], mag[:n_nb])):
+        np.add.at(cc, cells, fc * w[:, None])
+        np.add.at(cnt, cells, w)
     return PolyMesh(points, centres[:n_nb], areas[:n_nb], owner[:n_nb], neighbour,
-                    cc / np.maximum(cnt, 1.0)[:, None])
+                    cc / np.maximum(cnt, 1e-300)[:, None])
 
 
 def read_internal_field(path: Path, ncell: int) -> np.ndarray:
@@ -130,13 +133,19 @@ class FaceLayer:
 
 
 def face_layer(mesh: PolyMesh, z: float, tol: float = 1e-6) -> FaceLayer:
-    """The layer of internal faces normal to z that lies nearest to z."""
+    """The layer of internal faces normal to z that lies nearest to z and spans the whole
+    cross-section: a locally refined mesh has layers through its split cells only, which
+    would miss the flux outside them."""
     a = mesh.face_areas
     normal = np.abs(a[:, 2]) > 0.999 * np.linalg.norm(a, axis=1)
     if not normal.any():
         raise MissingData("the mesh has no faces normal to z")
     zf = mesh.face_centres[:, 2]
-    zl = zf[normal][np.argmin(np.abs(zf[normal] - z))]
+    levels = np.unique(np.round(zf[normal], 9))
+    near = levels[np.argsort(np.abs(levels - z))[:6]]
+    area = np.array([np.abs(a[normal & (np.abs(zf - zl) <= tol * max(1.0, abs(zl))), 2]).sum()
+                     for zl in near])
+    zl = near[np.flatnonzero(area >= 0.999 * area.max())[0]]
     sel = np.flatnonzero(normal & (np.abs(zf - zl) <= tol * max(1.0, abs(zl))))
     zo = mesh.cell_centres[mesh.owner[sel], 2]
     zn = mesh.cell_centres[mesh.neighbour[sel], 2]

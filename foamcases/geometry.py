@@ -142,15 +142,34 @@ class Topology:
         return edges
 
 
-def _ring_grading(spec: CaseSpec) -> dict[str, Grading]:
+def ring_gradings(spec: CaseSpec) -> dict[str, Grading]:
     # Direction 1 of a ring block runs outwards. Cells shrink towards the liner at R; ring C is
     # fine at r = R where the jets enter the cylinder. Ring A is uniform: graded towards R_e its
     # cells below the head set the time step (the largest Courant numbers are there).
     return {
         "A": UNIFORM,
         "B": Grading(((0.5, 0.5, 1.0), (0.5, 0.5, 0.35))),
-        "C": Grading(((1.0, 1.0, 4.0),)),
+        # The resolved family is coarser in the far annulus, where nothing is measured.
+        "C": Grading(((1.0, 1.0, 6.0 if _resolved(spec) else 4.0),)),
     }
+
+
+def _resolved(spec: CaseSpec) -> bool:
+    from .resolved import is_resolved
+
+    return is_resolved(spec)
+
+
+def _layer_gradings(spec: CaseSpec) -> dict[str, Grading]:
+    if _resolved(spec):
+        # No refinement at the head (its cells set the time step) and a pipe that coarsens
+        # towards the outlet: nothing is measured there.
+        return {"cyl": Grading(((0.1, 0.15, 4.0), (0.9, 0.85, 1.0))),
+                "exh": Grading(((1.0, 1.0, 2.0),))}
+    # Fine at z = 0 (port edge, separation), mildly at the head (finer there limits the time
+    # step, see ring A); uniform through the planes.
+    return {"cyl": Grading(((0.1, 0.15, 4.0), (0.75, 0.7, 1.0), (0.15, 0.15, 0.6))),
+            "exh": Grading(((1.0, 1.0, 1.5),))}
 
 
 def topology(spec: CaseSpec) -> Topology:
@@ -173,14 +192,12 @@ def topology(spec: CaseSpec) -> Topology:
     # Both port-layer ends are walls (annulus floor/ceiling, piston top): fine at both.
     layers.append(Layer("ports", "zp", "z0", ("core", "A", "B", "C"), res.n_zp,
                         Grading(((0.5, 0.5, 3.0), (0.5, 0.5, 1.0 / 3.0)))))
-    # Fine at z = 0 (port edge, separation), mildly at the head (finer there limits the time
-    # step, see ring A); uniform through the planes.
-    layers.append(Layer("cyl", "z0", "zc", ("core", "A", "B"), res.n_zc,
-                        Grading(((0.1, 0.15, 4.0), (0.75, 0.7, 1.0), (0.15, 0.15, 0.6)))))
-    layers.append(Layer("exh", "zc", "ze", ("core", "A"), res.n_ze, Grading(((1.0, 1.0, 1.5),))))
+    lg = _layer_gradings(spec)
+    layers.append(Layer("cyl", "z0", "zc", ("core", "A", "B"), res.n_zc, lg["cyl"]))
+    layers.append(Layer("exh", "zc", "ze", ("core", "A"), res.n_ze, lg["exh"]))
 
     counts = {"A": res.n_ra, "B": res.n_rb, "C": res.n_rc}
-    rgrad = _ring_grading(spec)
+    rgrad = ring_gradings(spec)
     blocks: list[Block] = []
     for layer in layers:
         lb, lt = layer.bottom, layer.top
@@ -231,8 +248,18 @@ def topology(spec: CaseSpec) -> Topology:
     return Topology(levels, radii, tuple(layers), tuple(blocks), patches, bulge)
 
 
-def cell_count(spec: CaseSpec) -> int:
+def base_cell_count(spec: CaseSpec) -> int:
+    """Cells of the blockMesh mesh."""
     return sum(b.count for b in topology(spec).blocks)
+
+
+def cell_count(spec: CaseSpec) -> int:
+    """Cells of the final mesh (after the resolved family's local refinement)."""
+    if _resolved(spec):
+        from .resolved import refined_cell_count
+
+        return refined_cell_count(spec)
+    return base_cell_count(spec)
 
 
 def smallest_spacing(spec: CaseSpec) -> float:
@@ -242,10 +269,30 @@ def smallest_spacing(spec: CaseSpec) -> float:
     r = topo.radii
     lengths = {"A": r[1] - r[0] * topo.square_bulge, "B": r[2] - r[1], "C": r[3] - r[2]}
     counts = {"A": res.n_ra, "B": res.n_rb, "C": res.n_rc}
-    grads = _ring_grading(spec)
+    grads = ring_gradings(spec)
+    if _resolved(spec):
+        return _resolved_fast_flow_spacing(spec, topo)
     smallest = min(min(grads[k].spacings(lengths[k], counts[k])) for k in lengths)
     for layer in topo.layers:
         dz = topo.levels[layer.top] - topo.levels[layer.bottom]
         smallest = min(smallest, min(layer.grading.spacings(dz, layer.n_z)))
     smallest = min(smallest, 2.0 * r[0] / math.sqrt(2.0) / res.n_t)
     return smallest
+
+
+def _resolved_fast_flow_spacing(spec: CaseSpec, topo: Topology) -> float:
+    """The resolved family's time-step length: the smallest cell where the flow is fast, the
+    exhaust pipe and the cylinder's top below it (core square, ring A's tangential width, the
+    axial cells at the head). The refined zones' cells are half the base size, but the flow
+    there is 3-5 times slower than the pipe's peak (docs/mesh.md), so they do not count."""
+    res = spec.res
+    r = topo.radii
+    square = 2.0 * r[0] / math.sqrt(2.0) / res.n_t
+    tangential = 0.5 * math.pi * r[1] / res.n_t
+    layers = {layer.name: layer for layer in topo.layers}
+    axial = []
+    for name, end in (("cyl", -1), ("exh", 0)):
+        layer = layers[name]
+        dz = topo.levels[layer.top] - topo.levels[layer.bottom]
+        axial.append(layer.grading.spacings(dz, layer.n_z)[end])
+    return min(square, tangential, *axial)

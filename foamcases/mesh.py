@@ -36,3 +36,17 @@ def blockmesh_fields(spec: CaseSpec) -> dict[str, str]:
         "edges": "\n".join(elines),
         "boundary": "\n".join(plines),
     }
+
+
+def allrun_mesh_step(spec: CaseSpec) -> str:
+    """Allrun's meshing lines: blockMesh, then the resolved family's refinement. A marker
+    file says the refinement finished: a mesh left half-made by a killed run is redone."""
+    from .resolved import MARKER, mesh_steps
+
+    steps = mesh_steps(spec)
+    if not steps:
+        return "[ -f constant/polyMesh/faces ] || step blockMesh blockMesh"
+    lines = [f"if [ ! -f {MARKER} ]; then", "    step blockMesh blockMesh"]
+    lines += [f"    step {name} {' '.join(cmd)}" for name, cmd in steps]
+    lines += [f"    touch {MARKER}", "fi"]
+    return "\n".join(lines)

@@ -324,6 +324,21 @@ def _decomposed(case: Path, np_: int) -> bool:
     return meshes and log.exists() and "\nEnd" in log.read_text()
 
 
+def build_mesh(case: Path, spec: CaseSpec, log_fn: Callable[[str], None]) -> None:
+    """blockMesh, and for the resolved family topoSet and refineMesh (foamcases.resolved);
+    a mesh whose refinement did not finish (no marker) is made again from blockMesh."""
+    from .resolved import MARKER, mesh_done, mesh_steps
+
+    steps = mesh_steps(spec)
+    if (case / "constant/polyMesh/faces").exists() and (not steps or mesh_done(case)):
+        return
+    _run_simple(case, "blockMesh", ["blockMesh"], log_fn)
+    for name, cmd in steps:
+        _run_simple(case, name, cmd, log_fn)
+    if steps:
+        (case / MARKER).write_text("refined\n")
+
+
 def check_mesh(case: Path, log_fn: Callable[[str], None]) -> int:
     log = _run_simple(case, "checkMesh", ["checkMesh"], log_fn)
     text = log.read_text()
@@ -434,8 +449,7 @@ def _steps(case: Path, spec: CaseSpec, record: dict, resume: bool, force: bool,
     for s in set_aside_cut_writes(case, spec.np) if resume else []:
         log_fn(f"  {s}; the run continues from the latest whole write")
     t_start = time.monotonic()
-    if not (case / "constant/polyMesh/faces").exists():
-        _run_simple(case, "blockMesh", ["blockMesh"], log_fn)
+    build_mesh(case, spec, log_fn)
     cells = check_mesh(case, log_fn)
     run.cells = cells
     if cells != spec.cells:

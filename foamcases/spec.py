@@ -15,7 +15,9 @@ from typing import Any
 MODELS = ("OEM", "DOEM", "LDOEM", "MSM")  # the study's four (DOEM: OpenFOAM 1.6 dynOneEqEddy)
 # Every --model choice: the four and DOEMvw, the volume-weighted DOEM variant (foamcases/models.py).
 ALL_MODELS = MODELS + ("DOEMvw",)
-PRESETS = ("tiny", "coarse", "medium", "paper")
+# The resolved family (foamcases/resolved.py): a coarse base refined where the flow is measured.
+RESOLVED_PRESETS = ("res1", "res2", "res3")
+PRESETS = ("tiny", "coarse", "medium", "paper") + RESOLVED_PRESETS
 
 # Planes and lines of SPEC A.6, in units of R.
 PLANES_Z_OVER_R = (0.00, 1.72, 2.77, 3.82, 4.87, 5.93, 6.98)
@@ -340,6 +342,10 @@ class CaseSpec:
     def res(self) -> Resolution:
         if self.resolution is not None:
             return self.resolution
+        if self.mesh in RESOLVED_PRESETS:
+            from .resolved import base_resolution
+
+            return base_resolution(self.mesh, self)
         return Resolution.from_scale(PRESET_SCALE[self.mesh] / self.R, self)
 
     @property
