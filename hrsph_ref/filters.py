@@ -6,27 +6,67 @@ mesh-to-particle interpolation of the pressure gradient are not each other's adj
 particles have left the nodes. At low viscosity (2-D Taylor-Green at Re = 1000 on 64^2) these
 modes grow until the density goes negative (see benchmarks/results/hrsph_report.md). Applied
 to the remeshed mass and impulse, the filter f <- f - sigma (-1)^(q/2) delta^q f / 2^q, per
-axis, removes a fraction sigma of the odd-even mode per step, leaves a mode of wavenumber k
-nearly alone (factor 1 - sigma (k h)^q / 2^q), and conserves mass and momentum exactly (its
-stencil sums to zero on the periodic mesh).
+axis, removes a fraction sigma of the odd-even mode, leaves a mode of wavenumber k nearly
+alone (factor 1 - sigma (k h)^q / 2^q), and conserves mass and momentum exactly (its stencil
+sums to zero on the periodic mesh).
+
+The strength of one application (remesh_strength) is by default proportional to the time
+since the last remesh, sigma = filter * interval c / (0.8 h): the damping per unit of
+simulated time is then that of one full-strength application per acoustic time 0.8 h / c,
+whatever dt and the remeshing interval. Applied at full strength per remesh instead
+(``filter_scaling = "step"``), a run at a fiftieth of the step gets fifty times the damping.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
-ORDERS = (4, 6)
+ORDERS = (4, 6, 8)
 # Binomial stencils of delta^q, centred.
-_STENCILS = {4: (1.0, -4.0, 6.0, -4.0, 1.0), 6: (1.0, -6.0, 15.0, -20.0, 15.0, -6.0, 1.0)}
+_STENCILS = {4: (1.0, -4.0, 6.0, -4.0, 1.0), 6: (1.0, -6.0, 15.0, -20.0, 15.0, -6.0, 1.0),
+             8: (1.0, -8.0, 28.0, -56.0, 70.0, -56.0, 28.0, -8.0, 1.0)}
+# How the strength of one application follows from --filter:
+#   time: filter * (time since the last remesh) / (REFERENCE_NUMBER h / c), at most 1, so the
+#         damping per unit of simulated time does not depend on dt or on how often the
+#         particles are remeshed (a mode of kh is damped at the rate
+#         filter sin^q(kh/2) c / (REFERENCE_NUMBER h) to first order in dt);
+#   step: filter per remesh, whatever the interval (the damping per unit time grows as 1/dt).
+SCALINGS = ("time", "step")
+# c t_ref / h: the default acoustic number, so at the default step of the second-order
+# operators both scalings give the same filter.
+REFERENCE_NUMBER = 0.8
 
 
 def check_order(order: int) -> int:
     if order not in ORDERS:
-        raise ValueError(f"filter_order = {order!r} is not allowed; allowed: 4, 6")
+        raise ValueError(f"filter_order = {order!r} is not allowed; allowed: 4, 6, 8")
     return order
+
+
+def check_scaling(scaling: str) -> str:
+    if scaling not in SCALINGS:
+        raise ValueError(f"filter_scaling = {scaling!r} is not known; allowed: "
+                         f"{', '.join(SCALINGS)}")
+    return scaling
+
+
+def remesh_strength(sigma: float, interval: float, h: float, c: float, scaling: str,
+                    step_scale: float = 1.0) -> float:
+    """Strength of the filter applied at a remesh ``interval`` (simulated time) after the last.
+
+    ``step_scale``: the fraction of a full step (a step shortened to land on the end time);
+    the step scaling multiplies by it, the time scaling has it in ``interval`` already.
+    """
+    if check_scaling(scaling) == "step":
+        return sigma * step_scale
+    if not (math.isfinite(c) and c > 0.0):
+        return sigma * step_scale
+    return min(1.0, sigma * interval * c / (REFERENCE_NUMBER * h))
 
 
 def high_order_filter(f: Array, sigma: float, order: int = 6, axes: tuple[int, ...] = (),

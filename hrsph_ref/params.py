@@ -11,10 +11,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .equations import MODELS, SMAGORINSKY_CS, check_model
-from .filters import check_order
+from .filters import check_order, check_scaling
 from .integrators import get_integrator
 from .interpolation import check_backend
 from .kernels import get_kernel
+from .operators import check_fd_order
 from .timestep import MAX_LAGRANGIAN_CFL, max_acoustic_number, max_viscous_number
 
 MIN_N = 8
@@ -126,8 +127,11 @@ def _opt(default, help: str, **kw):
 
 # Parameters added after runs were stored, with the value those runs had: a stored run that
 # lacks one matches only this value (so a checkpoint or summary of before stays usable).
-ADDED_LATER: dict[str, dict[str, Any]] = {"solver": {"remesh_kernel": "m4"},
-                                          "reference": {"symmetry": "none"}}
+ADDED_LATER: dict[str, dict[str, Any]] = {
+    "solver": {"remesh_kernel": "m4", "fd_order": 2, "filter_scaling": "step"},
+    "reference": {"symmetry": "none"},
+    "case": {"cylinder": "on"},  # acoustic-scattering's
+}
 # Remeshing needs a smooth kernel that conserves mass and momentum: Lambda_2 is discontinuous.
 REMESH_KERNELS = ("m4", "m6")
 
@@ -142,10 +146,17 @@ class SolverParams:
     cfl: float = _opt(0.5, f"Lagrangian CFL number dt |grad u|, in (0, {MAX_LAGRANGIAN_CFL}]")
     acoustic_cfl: float = _opt(
         0.8,
-        "acoustic number c dt / h, in (0, sqrt(3/d)] (1.22 in 2-D, 1.0 in 3-D)",
+        "acoustic number c dt k*_max / h, in (0, sqrt(3/d)] (1.22 in 2-D, 1.0 in 3-D); k*_max h "
+        "is the first-derivative stencil's largest modified wavenumber: 1, 1.37, 1.59 at "
+        "--fd-order 2, 4, 6",
     )
     viscous_cfl: float = _opt(
-        0.15, "viscous number (nu + nu_t) dt / h^2, in (0, 2.51/(4d+2)] (0.25 in 2-D, 0.18 in 3-D)"
+        0.15, "viscous number (nu + nu_t) dt / h^2 at --fd-order 2 (higher orders scale dt by "
+        "their stencils' spectral radius), in (0, 2.51/(4d+2)] (0.25 in 2-D, 0.18 in 3-D)"
+    )
+    fd_order: int = _opt(
+        2, "order of the central differences on the mesh (gradient, divergence, viscous and "
+        "sub-grid terms): 2, 4, 6"
     )
     remesh_every: int = _opt(1, "remesh every this many steps (>= 1)")
     remesh_distortion: float | None = _opt(
@@ -153,10 +164,14 @@ class SolverParams:
         "passes this threshold, in (0, 1]"
     )
     filter: float = _opt(
-        1.0, "strength in [0, 1] of the conservative 6th-order filter of the remeshed mass and "
-        "impulse (0: SPEC B.3 exactly; see hrsph_ref/filters.py)"
+        1.0, "strength in [0, 1] of the conservative high-order filter of the remeshed mass "
+        "and impulse (0: no filter; see hrsph_ref/filters.py)"
     )
-    filter_order: int = _opt(6, "order of that filter: 4 or 6")
+    filter_order: int = _opt(6, "order of that filter: 4, 6 or 8")
+    filter_scaling: str = _opt(
+        "time", "time: the strength is per acoustic time 0.8 h / c, so the damping per unit "
+        "time does not depend on dt or the remeshing interval; step: the strength is per remesh"
+    )
     kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2, m6")
     remesh_kernel: str = _opt(
         "m4", "kernel of the remeshing: m4 (SPEC B.3), m6 (M'6: a higher-order transport; its "
@@ -186,6 +201,8 @@ class SolverParams:
         if not 0.0 <= _finite("filter", self.filter) <= 1.0:
             raise ValueError(f"filter = {self.filter!r} is out of range: allowed [0, 1]")
         check_order(self.filter_order)
+        check_scaling(self.filter_scaling)
+        check_fd_order(self.fd_order)
         get_kernel(self.kernel)
         if self.remesh_kernel not in REMESH_KERNELS:
             raise ValueError(f"remesh_kernel = {self.remesh_kernel!r} is not known; allowed: "

@@ -137,7 +137,10 @@ class Penalty:
         """Extra time-step limits (safe, stable): only the porous-solid sound speed."""
         if not self.porosity or self.phi >= 1.0:
             return {}
-        return {"porous": sp.acoustic_cfl * math.sqrt(self.phi) * phys.h / phys.c}
+        from .timestep import order_scales
+
+        return {"porous": sp.acoustic_cfl * order_scales(phys.dim, sp.fd_order)[0]
+                * math.sqrt(self.phi) * phys.h / phys.c}
 
     def record(self) -> dict[str, float]:
         return {f"drag_{'xyz'[a]}": float(v) for a, v in enumerate(self.drag)}
@@ -191,12 +194,12 @@ def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
         rho = mass / cell
         um = mesh[1:] / mass
         a, _ = acceleration(rho, um, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
-                            sp.model, sp.cs, sp.backend)
+                            sp.model, sp.cs, sp.backend, sp.fd_order)
         if pen.force is not None:
             a = a + pen.force
         fields = [a]
         if pen.porosity:
-            fields.append((pen.chi * op.divergence(um, h))[None])
+            fields.append((pen.chi * op.divergence(um, h, sp.fd_order))[None])
         if pen.scheme == "explicit":
             fields.append(np.concatenate([pen.chi[None], pen.u_o]))
         f = _at_particles(None if identity else x, np.concatenate(fields), h, sp)
@@ -217,7 +220,7 @@ def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
 def advance(state, phys: Physics, sp: SolverParams, dt: float, gnorm: float, pen: Penalty,
             filter_scale: float = 1.0):
     """One penalised step: P(dt/2), RK3 of the rest, remeshing if due, P(dt/2) (Strang)."""
-    from .solver import Instability, State
+    from .solver import Instability, State, filter_strength
 
     on_nodes = state.since_remesh == 0
     u, m = state.u, state.m
@@ -237,7 +240,8 @@ def advance(state, phys: Physics, sp: SolverParams, dt: float, gnorm: float, pen
         sp.remesh_distortion is not None and strain >= sp.remesh_distortion
     )
     if due:
-        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter * filter_scale,
+        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend,
+                         filter_strength(sp, phys, dt * since, filter_scale),
                          sp.filter_order, sp.remesh_kernel)
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")

@@ -25,6 +25,7 @@ from . import operators as op
 from . import timestep as ts
 from .cases.base import Case, Snapshot, run_verdict
 from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
+from .filters import remesh_strength
 from .integrators import get_integrator
 from .interpolation import kernel_threads, m2p, node_positions, p2m, remesh
 from .params import MIN_N, Physics, SolverParams
@@ -98,7 +99,7 @@ def stage_rhs(phys: Physics, sp: SolverParams, m: Array, on_nodes: bool = False)
         # (the largest nu_t is not needed here: step_limits computes it for the time step)
         a, _ = acceleration(
             rho, mesh[1:] / mass, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
-            sp.model, sp.cs, sp.backend,
+            sp.model, sp.cs, sp.backend, sp.fd_order,
         )
         if identity:
             return [u, a.reshape(dim, -1)]
@@ -112,13 +113,14 @@ def step_limits(
 ) -> tuple[dict[str, float], dict[str, float], float]:
     """Safety and stability limits of the next step, and ||grad u||_inf."""
     _, um = mesh_fields(state, phys, sp)
-    grad = op.velocity_gradient(um, phys.h)
+    grad = op.velocity_gradient(um, phys.h, sp.fd_order)
     gnorm = ts.velocity_gradient_norm(grad)
     nu = phys.nu
     if sp.model == "smagorinsky":
         nu += float(smagorinsky_viscosity(strain_rate(grad), sp.cs, phys.h).max())
-    safe = ts.limits(gnorm, phys.h, phys.c, nu, sp.cfl, sp.acoustic_cfl, sp.viscous_cfl)
-    stable = ts.stable_limits(gnorm, phys.h, phys.c, nu, phys.dim)
+    safe = ts.limits(gnorm, phys.h, phys.c, nu, sp.cfl, sp.acoustic_cfl, sp.viscous_cfl,
+                     phys.dim, sp.fd_order)
+    stable = ts.stable_limits(gnorm, phys.h, phys.c, nu, phys.dim, sp.fd_order)
     return safe, stable, gnorm
 
 
@@ -150,8 +152,9 @@ def advance(
 ) -> State:
     """One time step of the integrator, then remeshing if it is due.
 
-    ``filter_scale`` < 1 for a step shortened to land on the end time: the filter acts per
-    remesh, so a short step gets a proportionally weaker one (else -dE/dt spikes there).
+    ``filter_scale`` < 1 for a step shortened to land on the end time: with
+    ``filter_scaling = "step"`` the filter acts per remesh, so a short step gets a
+    proportionally weaker one (else -dE/dt spikes there); the time scaling has it already.
     """
     rhs = stage_rhs(phys, sp, state.m, on_nodes=state.since_remesh == 0)
     with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
@@ -165,12 +168,21 @@ def advance(
     )
     m = state.m
     if due:
-        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend, sp.filter * filter_scale,
+        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend,
+                         filter_strength(sp, phys, dt * since, filter_scale),
                          sp.filter_order, sp.remesh_kernel)
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
         strain, since = 0.0, 0
     return State(state.t + dt, state.step + 1, x, u, m, strain, since)
+
+
+def filter_strength(sp: SolverParams, phys: Physics, interval: float,
+                    filter_scale: float = 1.0) -> float:
+    """The filter's strength at a remesh ``interval`` of simulated time after the last one
+    (the steps since then times this step's dt: the steps of an interval are alike)."""
+    return remesh_strength(sp.filter, interval, phys.h, phys.c, sp.filter_scaling,
+                           filter_scale)
 
 
 def snapshot(state: State, phys: Physics, sp: SolverParams) -> Snapshot:

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .integrators import RK3_IMAGINARY_LIMIT, RK3_REAL_LIMIT
+from .operators import D1, D2, check_fd_order, max_modified_wavenumber
 
 Array = NDArray[np.float64]
 
@@ -35,6 +36,28 @@ def max_viscous_number(dim: int) -> float:
     return RK3_REAL_LIMIT / (4.0 * dim + 2.0)
 
 
+def _viscous_bound(dim: int, order: int) -> float:
+    """Gershgorin bound, times h^2 / nu, of lap u + (1/3) grad div u with the stencils of the
+    order: (4/3 + d - 1) sum|D2| from the axis terms, (d - 1) (sum|D1|)^2 / 3 from the mixed
+    ones (9.7 in 2-D and 14 in 3-D at order 2)."""
+    l2 = abs(D2[order][0]) + 2.0 * sum(abs(c) for c in D2[order][1:])
+    l1 = 2.0 * sum(abs(c) for c in D1[order])
+    return (4.0 / 3.0 + dim - 1.0) * l2 + (dim - 1.0) * l1 * l1 / 3.0
+
+
+def order_scales(dim: int, order: int = 2) -> tuple[float, float]:
+    """Factors (acoustic, viscous) on the second-order limits for the stencils of ``order``.
+
+    The acoustic and viscous numbers are margins against the stability maxima of the stencils
+    in use: a higher-order stencil reaches further along the imaginary axis (k* h up to 1.37
+    and 1.59 at orders 4 and 6) and the real axis, so the same number gives a shorter step.
+    (1, 1) at order 2.
+    """
+    check_fd_order(order)
+    return 1.0 / max_modified_wavenumber(order), _viscous_bound(dim, 2) / _viscous_bound(
+        dim, order)
+
+
 def velocity_gradient_norm(grad_u: Array) -> float:
     """max over nodes of the infinity norm (largest row sum) of du_i/dx_j."""
     return float(np.abs(grad_u).sum(axis=1).max(initial=0.0))
@@ -53,20 +76,25 @@ def viscous_limit(h: float, nu: float, number: float) -> float:
 
 
 def limits(
-    grad_norm: float, h: float, c: float, nu: float, cfl: float, acoustic: float, viscous: float
+    grad_norm: float, h: float, c: float, nu: float, cfl: float, acoustic: float, viscous: float,
+    dim: int = 2, fd_order: int = 2,
 ) -> dict[str, float]:
-    """All three limits, by name."""
+    """All three limits, by name (the acoustic and viscous ones for the stencils of
+    ``fd_order``: order_scales)."""
+    sa, sv = order_scales(dim, fd_order)
     return {
         "lagrangian": lagrangian_limit(grad_norm, cfl),
-        "acoustic": acoustic_limit(h, c, acoustic),
-        "viscous": viscous_limit(h, nu, viscous),
+        "acoustic": acoustic_limit(h, c, acoustic * sa),
+        "viscous": viscous_limit(h, nu, viscous * sv),
     }
 
 
-def stable_limits(grad_norm: float, h: float, c: float, nu: float, dim: int) -> dict[str, float]:
+def stable_limits(grad_norm: float, h: float, c: float, nu: float, dim: int,
+                  fd_order: int = 2) -> dict[str, float]:
     """The same limits at their stability maxima (not the safety factors)."""
     return limits(
-        grad_norm, h, c, nu, MAX_LAGRANGIAN_CFL, max_acoustic_number(dim), max_viscous_number(dim)
+        grad_norm, h, c, nu, MAX_LAGRANGIAN_CFL, max_acoustic_number(dim), max_viscous_number(dim),
+        dim, fd_order,
     )
 
 

@@ -123,9 +123,14 @@ class Params(PenaltyParams):
     alpha: float = field(default=0.05, metadata={"help": "alpha in eta = alpha phi, in (0, 1]"})
     porosity: str = field(default="on", metadata={
         "help": "porosity factor (1/phi - 1) chi in continuity: on, off"})
+    cylinder: str = field(default="on", metadata={
+        "help": "on; off: the free pulse, against the free-space solution (the core's own "
+                "error, without the wall's)"})
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.cylinder not in ("on", "off"):
+            raise ValueError(f"cylinder = {self.cylinder!r} is not known; allowed: on, off")
         check_n(self.n)
         check_positive("length", self.length, allow_none=False)
         if self.length < 20.0:
@@ -162,6 +167,8 @@ def _solids(p: Params, phys: Physics):
 
 def penalty(p: Params, phys: Physics) -> Penalty:
     chi, u_o, _ = _solids(p, phys)
+    if p.cylinder == "off":  # no solid; the porous time-step limit stays, so dt is the same
+        chi = np.zeros_like(chi)
     return Penalty.from_params(p, chi, u_o)
 
 
@@ -190,10 +197,14 @@ _EXACT: dict[bytes, Array] = {}
 def _compare(p: Params, cols: dict[str, Array]) -> tuple[Array, Array, dict[str, float]]:
     t = cols["t"]
     th = np.radians(SAMPLE_THETA)
-    if t.tobytes() not in _EXACT:  # about 20 s: once for the summary and the files
+    key = t.tobytes() + p.cylinder.encode()
+    if key not in _EXACT:  # about 20 s: once for the summary and the files
         _EXACT.clear()
-        _EXACT[t.tobytes()] = exact_pressure(np.full(3, SAMPLE_R), th, t)
-    ex = _EXACT[t.tobytes()]
+        if p.cylinder == "off":
+            _EXACT[key] = free_space_pressure(SAMPLE_R * np.cos(th), SAMPLE_R * np.sin(th), t)
+        else:
+            _EXACT[key] = exact_pressure(np.full(3, SAMPLE_R), th, t)
+    ex = _EXACT[key]
     out: dict[str, float] = {}
     for i, name in enumerate(SAMPLE_THETA):
         num = cols[f"p_{int(name)}"]
@@ -204,7 +215,7 @@ def _compare(p: Params, cols: dict[str, Array]) -> tuple[Array, Array, dict[str,
         peak = np.abs(ex[:, i]).max()
         for part, sel in (("direct", t < 0.5 * (d_dir + d_ref)),
                           ("reflected", t >= 0.5 * (d_dir + d_ref))):
-            if name == 180.0:  # behind the cylinder: one (diffracted) pulse
+            if name == 180.0 or p.cylinder == "off":  # one pulse: diffracted, or free
                 part, sel = "all", np.ones_like(t, bool)
             if sel.any():
                 err = np.abs(num[sel] - ex[sel, i]).max() / peak

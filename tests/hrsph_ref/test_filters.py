@@ -9,7 +9,7 @@ from hrsph_ref.filters import high_order_filter
 from hrsph_ref.interpolation import node_positions, remesh
 
 
-@pytest.mark.parametrize("order", [4, 6])
+@pytest.mark.parametrize("order", [4, 6, 8])
 def test_transfer_function(order):
     n, sigma = 32, 0.4
     i = np.arange(n)
@@ -38,7 +38,7 @@ def test_remesh_filter_conserves_mass_and_momentum_and_damps_odd_even_noise():
 
 
 @pytest.mark.parametrize("shape", [(3, 9, 12), (4, 7, 10, 9), (2, 4, 6), (1, 6, 3, 2)])
-@pytest.mark.parametrize("order", [4, 6])
+@pytest.mark.parametrize("order", [4, 6, 8])
 def test_fused_numba_filter_agrees_with_numpy_rolls(shape, order):
     """The fused pass (stacks of meshes along their mesh axes) against the rolls, on odd and
     even, unequal sizes (the wrap at both ends of every axis); and a 3-D mode's factor."""
@@ -56,5 +56,39 @@ def test_fused_numba_filter_agrees_with_numpy_rolls(shape, order):
 
 
 def test_bad_filter_order_is_refused():
-    with pytest.raises(ValueError, match="filter_order = 8 is not allowed; allowed: 4, 6"):
-        high_order_filter(np.zeros(8), 0.5, 8)
+    with pytest.raises(ValueError, match="filter_order = 10 is not allowed; allowed: 4, 6, 8"):
+        high_order_filter(np.zeros(8), 0.5, 10)
+
+
+def test_remesh_strength_scales_with_the_interval_in_time_scaling():
+    from hrsph_ref.filters import REFERENCE_NUMBER, remesh_strength
+
+    h, c = 0.01, 10.0
+    t_ref = REFERENCE_NUMBER * h / c
+    assert remesh_strength(0.6, t_ref, h, c, "time") == pytest.approx(0.6)
+    assert remesh_strength(0.6, 0.25 * t_ref, h, c, "time") == pytest.approx(0.15)
+    assert remesh_strength(0.6, 3 * t_ref, h, c, "time") == 1.0  # never past the odd-even zero
+    assert remesh_strength(0.6, 0.25 * t_ref, h, c, "step") == 0.6
+    assert remesh_strength(0.6, 0.25 * t_ref, h, c, "step", step_scale=0.5) == 0.3
+
+
+def test_filter_damping_per_unit_time_does_not_grow_with_the_steps(tmp_path):
+    """2-D Taylor-Green 16^2 to t = 0.5 at a fifth of the default step. Per remesh the filter
+    multiplies the flow's mode by 1 - sin^6(pi/16) (strength 1, split over the two axes, the
+    mode's kh = 2 pi / 16 on both): with the step scaling 500 remeshes take 2.8 % off the
+    amplitude, the measured error; with the time scaling the error stays that of the default
+    step's order (100 full-strength remeshes: 0.56 %)."""
+    from hrsph_ref import solver
+    from hrsph_ref.cases import get_case
+    from hrsph_ref.params import SolverParams
+
+    case = get_case("taylor-green-2d")
+    cp = case.params(n=16, t_end=0.5)
+    out = {}
+    for scaling in ("time", "step"):
+        s = solver.run(case, cp, SolverParams(dt=1e-3, filter_scaling=scaling),
+                       tmp_path / scaling, progress=False)
+        out[scaling] = s["l2_end"]
+    predicted = 1 - (1 - math.sin(math.pi / 16) ** 6) ** 500
+    assert out["step"] == pytest.approx(predicted, rel=0.25)  # measured 0.0230
+    assert out["time"] < 0.2 * predicted  # measured 0.0014

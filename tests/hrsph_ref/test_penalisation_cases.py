@@ -90,6 +90,7 @@ def test_custom_stl_through_the_cli_conserves_momentum_with_the_drag(tmp_path):
         (["poiseuille", "--phi", "0"], "phi = 0.0"),
         (["acoustic-scattering", "--length", "12"], "length = 12.0"),
         (["acoustic-scattering", "--t-end", "20"], "t_end = 20.0"),
+        (["acoustic-scattering", "--cylinder", "no"], "cylinder = 'no' is not known"),
     ],
 )
 def test_refused_inputs(tmp_path, capsys, args, message):
@@ -118,3 +119,24 @@ def test_exact_scattering_solution_against_independent_limits():
     free = ac.free_space_pressure(0.0, 4.0, t[1:], k_max=16.0, b=b, source=src)[:, 0]
     assert np.abs(free).max() > 0.04  # the direct pulse passes by in this window
     assert np.allclose(p[1:, 3], free, atol=5e-4 * np.abs(free).max())
+
+
+def test_acoustic_pulse_without_the_cylinder_is_compared_with_free_space():
+    """--cylinder off: no solid on the mesh (the porous time-step limit stays, so dt is the
+    cylinder run's), and the measures against the free-space solution, one pulse per point:
+    a history equal to that solution has zero error, one 10 % low an error of 0.1."""
+    p = ac.Params(n=40, cylinder="off")
+    phys = ac.physics(p)
+    pen = ac.penalty(p, phys)
+    assert pen.chi.max() == 0.0
+    assert ac.penalty(ac.Params(n=40), phys).chi.max() == 1.0
+    t = np.linspace(0.0, 10.0, 101)
+    th = np.radians(ac.SAMPLE_THETA)
+    free = ac.free_space_pressure(5 * np.cos(th), 5 * np.sin(th), t)
+    cols = {"t": t, **{f"p_{int(a)}": free[:, i] for i, a in enumerate(ac.SAMPLE_THETA)}}
+    m = ac.measures(p, phys, cols)
+    assert sorted(k for k in m if k.startswith("err")) == ["err_135_all", "err_180_all",
+                                                          "err_90_all"]
+    assert max(m[k] for k in m if k.startswith("err")) < 1e-12
+    cols["p_90"] = 0.9 * cols["p_90"]
+    assert ac.measures(p, phys, cols)["err_90_all"] == pytest.approx(0.1)
