@@ -54,6 +54,8 @@ class Run:
     mesh: str = "tiny"  # the preset the run belongs to (its scale may differ)
     in_ladder: bool = False  # a main run that is also the study mesh's point of the ladder
     write_T: float = 1.0  # interval of written fields and plane samples (the S error uses them)
+    preset: str | None = None  # the case's mesh preset when it is not `mesh` (resolved ladder)
+    intensity: float = 0.0  # inlet turbulence intensity
 
     @property
     def key(self) -> str:
@@ -72,9 +74,52 @@ def scale_name(scale: float) -> str:
 
 
 def plan(mesh: str = "tiny") -> list[Run]:
+    if mesh in RESOLVED_LADDERS:
+        return _resolved(mesh)
     if mesh not in LADDERS:
-        raise ValueError(f"study mesh must be one of {', '.join(LADDERS)}, got {mesh!r}")
+        known = ", ".join((*LADDERS, *RESOLVED_LADDERS))
+        raise ValueError(f"study mesh must be one of {known}, got {mesh!r}")
     return _tiny() if mesh == "tiny" else _fine(mesh)
+
+
+# The resolved family (foamcases/resolved.py, docs/mesh.md): the study runs on its finest
+# level, and the ladder is its three levels. Every run starts from the coarse spin-ups at
+# T = 21, develops at least 2 T on its own mesh and averages over T = 25..30, the planes
+# sampled every 0.25 T (20 samples for the error of S).
+RESOLVED_LADDERS = {"res3": ("res1", "res2", "res3")}
+RESOLVED = {"T_map": 21.0, "T_spinup": 23.0, "T_1": 25.0, "T_2": 30.0, "write_T": 0.25,
+            "intensity": 0.05}
+
+
+def core_scale(preset: str) -> float:
+    """Cells per R across the vortex core (the core square's cells, split in two)."""
+    from foamcases.resolved import LEVELS
+    from foamcases.spec import CaseSpec
+
+    side = 2.0 * CaseSpec().core_fraction * CaseSpec().R_e / 2.0**0.5
+    return round(2 * LEVELS[preset][0] / side, 1)
+
+
+def _resolved(mesh: str) -> list[Run]:
+    t, w = RESOLVED, RESOLVED["write_T"]
+    n = core_scale(mesh)
+    runs = _fine("coarse")[:4]  # the tiny and coarse spin-ups (sources)
+    # coarsest first: the cheap ladder runs give the first numbers within hours
+    runs += [Run(f"ladder_{p}", 1.0, "LDOEM", core_scale(p), t["T_1"], t["T_2"],
+                 "coarse/spinup_100", kind="ladder", mesh=mesh, write_T=w, preset=p)
+             for p in RESOLVED_LADDERS[mesh] if p != mesh]
+    runs += [Run(f"spinup_{o}", op, "LDOEM", n, t["T_spinup"] - 1.0, t["T_spinup"],
+                 f"coarse/spinup_{o}", kind="spinup", mesh=mesh) for o, op in (("100", 1.0),)]
+    main = [Run(f"open100_{m}", 1.0, m, n, t["T_1"], t["T_2"], f"{mesh}/spinup_100", mesh=mesh,
+                in_ladder=m == "LDOEM", write_T=w) for m in ("LDOEM", "OEM", "MSM", "DOEM")]
+    runs += main
+    runs.append(Run("inlet5_LDOEM", 1.0, "LDOEM", n, t["T_1"], t["T_2"], f"{mesh}/spinup_100",
+                    mesh=mesh, write_T=w, intensity=t["intensity"]))
+    runs.append(Run("spinup_050", 0.5, "LDOEM", n, t["T_spinup"] - 1.0, t["T_spinup"],
+                    "coarse/spinup_050", kind="spinup", mesh=mesh))
+    runs.append(Run("open050_LDOEM", 0.5, "LDOEM", n, t["T_1"], t["T_2"], f"{mesh}/spinup_050",
+                    mesh=mesh, write_T=w))
+    return runs
 
 
 def _spinups() -> list[Run]:
