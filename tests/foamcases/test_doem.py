@@ -340,3 +340,25 @@ def test_source_model_at_rest_has_zero_coefficients(base_case: Path) -> None:
     lines = logged(run, "dynOneEqEddy")
     assert len(lines) == 3
     assert all(ck == 0.0 and ce == 0.0 and ck0 == 0.0 for ck, ce, ck0 in lines)
+
+
+def test_limit_nu_eff_bounds_nut_by_minus_nu(base_case: Path, mesh: ofr.Mesh) -> None:
+    # The guard the source lacked: with the start-up's negative ck and a small nu the
+    # unguarded nut = ck sqrt(k) Delta falls below -nu in some cells; limitNuEff holds it
+    # at -nu there (nu + nut = 0) and leaves the other cells alone.
+    nu = 1.0e-6
+    case = base_case.parent / "lownu_base"
+    shutil.copytree(base_case, case)
+    (case / "constant/transportProperties").write_text(
+        (case / "constant/transportProperties").read_text().replace(f"nu {NU:g};", f"nu {nu:g};"))
+    run = run_variant(case, "lownu", "dynOneEqEddy", "limitNuEff on;", steps=5)
+    t_last = f"{5 * DT:g}"
+    last = read_fields(run.case, t_last, mesh)
+    ck = _uniform(run.case, t_last, "Ck", mesh)
+    assert ck == pytest.approx(ref_ck(mesh, last.U, last.k, SOURCE), rel=RTOL) and ck < 0
+    free = ck * np.sqrt(last.k.i) * ofr.cube_root_vol_delta(mesh)
+    limited = free < -nu
+    assert 0 < limited.sum() < len(free)
+    np.testing.assert_allclose(last.nut.i, np.maximum(free, -nu), rtol=RTOL, atol=1e-12 * nu)
+    counts = [int(c) for c in re.findall(r"nut limited to -nu in (\d+) cells", run.log)]
+    assert len(counts) == 5 and counts[-1] == limited.sum()

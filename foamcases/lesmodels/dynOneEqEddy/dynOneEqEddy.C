@@ -156,6 +156,24 @@ void dynOneEqEddy<BasicTurbulenceModel>::correctNut
     CkField_ == dimensionedScalar("Ck", dimless, ck_);
 
     this->nut_ = ck_*sqrt(k_)*this->delta();
+
+    nLimited_ = 0;
+    if (limitNuEff_)
+    {
+        const volScalarField nu(this->nu());
+        const scalarField& nuI = nu.primitiveField();
+        scalarField& nutI = this->nut_.primitiveFieldRef();
+        forAll(nutI, celli)
+        {
+            if (nutI[celli] < -nuI[celli])
+            {
+                nutI[celli] = -nuI[celli];
+                ++nLimited_;
+            }
+        }
+        reduce(nLimited_, sumOp<label>());
+    }
+
     this->nut_.correctBoundaryConditions();
     fv::options::New(this->mesh_).correct(this->nut_);
 
@@ -203,6 +221,7 @@ void dynOneEqEddy<BasicTurbulenceModel>::readOptions()
     dissipationCe_ = (ceForm == "dissipation");
 
     clipCk_ = dict.getOrDefault<Switch>("clipCk", false);
+    limitNuEff_ = dict.getOrDefault<Switch>("limitNuEff", false);
     writeFields_ = dict.getOrDefault<Switch>("writeFields", false);
 
     const IOobject::writeOption w =
@@ -259,6 +278,8 @@ dynOneEqEddy<BasicTurbulenceModel>::dynOneEqEddy
     MFactor_(1),
     dissipationCe_(false),
     clipCk_(false),
+    limitNuEff_(false),
+    nLimited_(0),
     writeFields_(false),
     ck_(0),
     ce_(0),
@@ -366,7 +387,12 @@ void dynOneEqEddy<BasicTurbulenceModel>::correct()
     correctNut(D, KK);
 
     Info<< this->type() << ": Ck = " << ck_ << ", Ce = " << ce_
-        << " (Ck before the k equation " << ck0 << ")" << endl;
+        << " (Ck before the k equation " << ck0 << ")";
+    if (limitNuEff_)
+    {
+        Info<< ", nut limited to -nu in " << nLimited_ << " cells";
+    }
+    Info<< endl;
 }
 
 

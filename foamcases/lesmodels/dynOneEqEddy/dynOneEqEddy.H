@@ -61,8 +61,13 @@ Description
                                   // <nuEff (F(|D|^2) - |F(D)|^2)>
                                   //   / <max(KK, SMALL)^1.5 / (2 Delta)>
         clipCk      off;          // on: ck = max(ck, 0)
+        limitNuEff  off;          // on: nut = max(nut, -nu), so nu + nut >= 0
         writeFields false;        // write ck and ce as uniform fields
     \endverbatim
+
+    limitNuEff is a guard the 1.6 class lacked: with a negative ck, nut < 0
+    and nu + nut can be negative (anti-diffusion in the momentum and k
+    equations). It is off by default; on, the log counts the cells it limits.
 
     The written Ck is the ck of nut (from the written U and k); the written
     Ce is the ce of this step's k equation (from the written U and the k of
@@ -128,6 +133,12 @@ protected:
 
         //- Clip ck at 0
         Switch clipCk_;
+
+        //- Bound nut below by -nu (not in 1.6)
+        Switch limitNuEff_;
+
+        //- Cells where the last correctNut bounded nut (all processors)
+        label nLimited_;
 
         Switch writeFields_;
 
