@@ -33,11 +33,17 @@ slurm: /usr/sbin/slurmctld
 	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends slurm-wlm munge
 
 venv: $(VENV)/.installed
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml /usr/include/fftw3.h
 	[ -x $(VPY) ] || $(PY) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --upgrade pip
-	$(VPY) -m pip install --quiet -e '.[test]'
+	$(VPY) -m pip install --quiet -e '.[test,mpi]'
 	touch $@
+
+# mpi4py and mpi4py-fft (the extra mpi: the spectral reference on MPI ranks) build from source
+# against Debian's Open MPI and FFTW.
+/usr/include/fftw3.h:
+	$(SUDO) apt-get update
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends libopenmpi-dev openmpi-bin libfftw3-dev pkg-config gcc
 
 # The project's own LES models (DOEM, MSM); cached, so a second call does nothing.
 models: openfoam venv

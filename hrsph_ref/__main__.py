@@ -197,16 +197,21 @@ def _stopped(args: argparse.Namespace, s: dict[str, Any]) -> int:
 
 
 def _reference(args: argparse.Namespace) -> int:
+    from .reference import distributed
     from .reference.run import ReferenceParams, run_reference
 
-    case = CASES[args.case]
-    given = {k: v for k, v in vars(args).items() if k not in OWN_OPTIONS}
-    case_names = {f.name for f in dataclasses.fields(case.params)}
-    cp = case.params(**{k: v for k, v in given.items() if k in case_names})
-    rp = ReferenceParams(**{k: v for k, v in given.items() if k not in case_names})
-    with threads.use_threads(args.threads):
-        s = run_reference(case, cp, rp, args.out, progress=not args.quiet, resume=args.resume,
-                          force=args.replace)
+    if distributed.worker():  # under mpirun, ranks > 0 do their pencils' work for rank 0
+        with threads.use_threads(args.threads):
+            return distributed.serve()
+    with distributed.session():  # the other ranks are released however this ends
+        case = CASES[args.case]
+        given = {k: v for k, v in vars(args).items() if k not in OWN_OPTIONS}
+        case_names = {f.name for f in dataclasses.fields(case.params)}
+        cp = case.params(**{k: v for k, v in given.items() if k in case_names})
+        rp = ReferenceParams(**{k: v for k, v in given.items() if k not in case_names})
+        with threads.use_threads(args.threads):
+            s = run_reference(case, cp, rp, args.out, progress=not args.quiet,
+                              resume=args.resume, force=args.replace)
     print(f"{s['case']} (spectral reference): {s['status']} at t = {s['t']:.6g} after "
           f"{s['steps']} steps, {s['wall_seconds']:.1f} s wall")
     _print_measures(s)

@@ -25,6 +25,7 @@ from ..cases.base import Case, Snapshot, run_verdict
 from ..params import MIN_N, check_positive, check_range
 from ..progress import bar as progress_bar
 from ..resources import check_memory
+from . import distributed
 from . import mirror as mr
 from . import spectral as sp
 
@@ -199,7 +200,8 @@ def _integrate(case: Case, cp: Any, rp: ReferenceParams, phys: Any, t_end: float
                progress: bool, resume: bool, checkpoint_every: float, force: bool
                ) -> dict[str, Any]:
     x, u0, _ = case.initial(cp, phys)
-    num = (_Mirror if rp.symmetry == "mirror" else _Periodic)(phys, x)
+    num = distributed.wrap((_Mirror if rp.symmetry == "mirror" else _Periodic)(phys, x),
+                           rp.symmetry)  # under mpirun: every rank's pencils
     uh = num.start(u0)
     truncated = 1.0 - num.energy_mean(uh) / max(
         0.5 * float(np.mean(np.sum(u0 * u0, axis=0))), 1e-300)
