@@ -29,10 +29,15 @@ def missing() -> str | None:
         if gone else None
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _free_ports(n: int) -> list[int]:
+    socks = [socket.socket() for _ in range(n)]
+    try:
+        for s in socks:  # all bound at once: distinct ports
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 @dataclass
@@ -64,11 +69,13 @@ class Slurm:
 
 
 def _conf(root: Path, host: str, cpus: int, sock: Path) -> str:
+    ctld, slurmd = _free_ports(2)
     return "\n".join([
         "ClusterName=enginetest",
-        f"SlurmctldHost={host}",
-        f"SlurmctldPort={_free_port()}",
-        f"SlurmdPort={_free_port()}",
+        # the loopback address: the host name need not resolve inside a container
+        f"SlurmctldHost={host}(127.0.0.1)",
+        f"SlurmctldPort={ctld}",
+        f"SlurmdPort={slurmd}",
         "AuthType=auth/munge",
         "CredType=cred/munge",
         f"AuthInfo=socket={sock}",
@@ -88,7 +95,7 @@ def _conf(root: Path, host: str, cpus: int, sock: Path) -> str:
         "MpiDefault=none",
         f"SlurmctldLogFile={root}/log/slurmctld.log",
         f"SlurmdLogFile={root}/log/slurmd.log",
-        f"NodeName={host} CPUs={cpus} State=UNKNOWN",
+        f"NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} State=UNKNOWN",
         f"PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP",
         "",
     ])
