@@ -284,7 +284,10 @@ def _resolved_fast_flow_spacing(spec: CaseSpec, topo: Topology) -> float:
     """The resolved family's time-step length: the smallest cell where the flow is fast, the
     exhaust pipe and the cylinder's top below it (core square, ring A's tangential width, the
     axial cells at the head). The refined zones' cells are half the base size, but the flow
-    there is 3-5 times slower than the pipe's peak (docs/mesh.md), so they do not count."""
+    there is 3-5 times slower than the pipe's peak (docs/mesh.md), so they do not count.
+    Scaled by resolved.COURANT_SCALE, calibrated on res3's measured peak Courant number."""
+    from .resolved import COURANT_SCALE
+
     res = spec.res
     r = topo.radii
     square = 2.0 * r[0] / math.sqrt(2.0) / res.n_t
@@ -295,4 +298,4 @@ def _resolved_fast_flow_spacing(spec: CaseSpec, topo: Topology) -> float:
         layer = layers[name]
         dz = topo.levels[layer.top] - topo.levels[layer.bottom]
         axial.append(layer.grading.spacings(dz, layer.n_z)[end])
-    return min(square, tangential, *axial)
+    return COURANT_SCALE * min(square, tangential, *axial)

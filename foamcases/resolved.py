@@ -258,6 +258,12 @@ def mesh_dictionaries(spec: CaseSpec) -> dict[str, str]:
             for name, body in bodies.items()}
 
 
+# The step formula (CaseSpec.dt_initial: max_co at 1.77 times the pipe's bulk speed over the
+# fast-flow cell) gave peak Courant numbers of 0.84, 0.99 and 1.03 on res1-res3 over 30 steps
+# from a mapped developed field at max_co 0.8; this brings res3's to 0.8 (the calibration the
+# uniform presets have).
+COURANT_SCALE = 0.8 / 1.03
+
 # Written once refineMesh has finished (the runner and Allrun check it).
 MARKER = ".mesh_refined"
 

@@ -20,7 +20,7 @@ from foamcases.spec import PLANES_Z_OVER_R, RESOLVED_PRESETS, CaseSpec
 
 pytestmark = pytest.mark.openfoam
 
-# 86 steps of res1 at its start time step, fields written at t = 0.3 and 0.6.
+# 111 steps of res1 at its start time step, fields written at t = 0.3 and 0.6.
 SHORT = {"mesh": "res1", "model": "LDOEM", "T_1": 0.02, "T_2": 0.06, "write_interval_T": 0.03}
 CASES = {"open100": {"opening": 1.0}, "open50_np2": {"opening": 0.5, "np": 2}}
 
