@@ -21,6 +21,7 @@ import contextlib
 import json
 import os
 import shutil
+import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -164,12 +165,51 @@ def check_replaceable(path: Path | str, what: str, tool: str, force: bool) -> Pa
     return p
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _finish_stopped_swaps(p: Path) -> None:
+    """Complete what an earlier replacement stopped between its steps (its process is gone):
+    a finished new copy waiting beside a renamed-away old one takes the old one's place; an
+    old copy whose replacement is in place, or a new copy never finished, is removed; an old
+    copy with nothing in its place is put back."""
+    if not p.parent.is_dir():
+        return
+    me = os.getpid()  # called before this process makes its own: any of its pid is stale
+    for side in sorted(p.parent.glob(f".{p.name}.old-*")) + \
+            sorted(p.parent.glob(f".{p.name}.new-*")):
+        kind, _, pid = side.name.rpartition("-")
+        if not pid.isdigit() or (int(pid) != me and _alive(int(pid))):
+            continue
+        new = p.with_name(f".{p.name}.new-{pid}")
+        if kind.endswith(".old"):
+            if not p.exists() and new.is_dir():
+                os.replace(new, p)  # the body had finished: the swap's second rename
+                print(f"outdirs: finished replacing {p} (a run stopped between renames)",
+                      file=sys.stderr)
+            elif not p.exists():
+                os.replace(side, p)
+                print(f"outdirs: {p} put back from {side.name}", file=sys.stderr)
+                continue
+            shutil.rmtree(side, ignore_errors=True)
+        elif side.exists():
+            shutil.rmtree(side, ignore_errors=True)
+
+
 @contextlib.contextmanager
 def replacing(path: Path | str, what: str, tool: str, force: bool) -> Iterator[Path]:
     """Yield an empty temporary sibling of path to write the new content into. When the body
     ends without an exception the sibling takes path's place (the old directory, checked by
     check_replaceable, is deleted only after); otherwise the sibling is removed and path is
-    left as it was."""
+    left as it was. A replacement an earlier process left half-done is completed first."""
+    _finish_stopped_swaps(check_target(path, what))
     p = check_replaceable(path, what, tool, force)
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(f".{p.name}.new-{os.getpid()}")

@@ -128,3 +128,46 @@ def test_hrsph_summaries_without_the_tool_key_are_recognised_by_their_keys(tmp_p
         assert (d / "summary.json").exists()
     assert fresh_dir(sph, "--out", "hrsph_ref", force=True) == sph.resolve()
     assert not any(sph.iterdir())
+
+
+def _dead_pid() -> int:
+    import subprocess
+
+    p = subprocess.Popen(["true"])
+    p.wait()
+    return p.pid  # reaped: no process has it (until the kernel reuses it)
+
+
+def test_a_swap_stopped_between_its_renames_is_finished(tmp_path):
+    d = _report(tmp_path / "r")
+    pid = _dead_pid()
+    old, new = tmp_path / f".r.old-{pid}", tmp_path / f".r.new-{pid}"
+    d.rename(old)  # the first rename happened, then the process died
+    new.mkdir()
+    (new / ".analysis-report").write_text("")
+    (new / "report.md").write_text("new")
+    with replacing(tmp_path / "r", "--out", "analysis", force=True) as tmp:
+        (tmp / ".analysis-report").write_text("")
+        (tmp / "report.md").write_text("newer")
+    assert (d / "report.md").read_text() == "newer"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_an_old_copy_with_nothing_in_its_place_is_put_back(tmp_path):
+    d = _report(tmp_path / "r")
+    old = tmp_path / f".r.old-{_dead_pid()}"
+    d.rename(old)
+    assert not d.exists()
+    with pytest.raises(RuntimeError), replacing(d, "--out", "analysis", force=True):
+        raise RuntimeError("stop")
+    assert (d / "report.md").read_text() == "old"  # put back before the new attempt
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_a_live_processes_swap_is_left_alone(tmp_path):
+    d = _report(tmp_path / "r")
+    busy = tmp_path / ".r.new-1"  # pid 1 is alive
+    busy.mkdir()
+    with replacing(d, "--out", "analysis", force=True) as tmp:
+        (tmp / ".analysis-report").write_text("")
+    assert busy.is_dir()
