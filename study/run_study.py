@@ -25,10 +25,11 @@ from pathlib import Path
 import outdirs
 from analysis.report import write_report_into
 from foamcases.dictionaries import write_case
-from foamcases.initial import check_source
+from foamcases.initial import InitError, check_source
 from foamcases.lock import LockError
+from foamcases.records import RecordError, read_record
 from foamcases.runner import RunError, run_case
-from foamcases.spec import PRESET_SCALE, CaseSpec, Resolution
+from foamcases.spec import PRESET_SCALE, CaseSpec, Resolution, SpecError
 
 from .plan import NP, Run, plan
 
@@ -122,7 +123,7 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
         if not _finished(case):
             print(f"[{run.key}] no finished case in {cases}: skipped")
             return
-        rec = json.loads((case / "case.json").read_text())
+        rec = read_record(case / "case.json")
         _publish(run, spec, case, out, rec.get("init_from"), None, None)
         return
     if done(out) and not force:
@@ -134,7 +135,7 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
           + (f" from {run.map_from}" if run.map_from else ""), flush=True)
     resume = False
     if case.exists() and any(case.iterdir()):
-        rec = json.loads((case / "case.json").read_text()) if (case / "case.json").exists() \
+        rec = read_record(case / "case.json") if (case / "case.json").exists() \
             else None
         same = rec is not None and _same_flow(CaseSpec.from_dict(rec["spec"]), spec) and \
             _same_source(rec.get("init_from"), init)
@@ -177,13 +178,13 @@ def status(run: Run, cases: Path, runs_dir: Path = RUNS) -> str:
     from foamcases.runner import latest_time
 
     t = latest_time(case)
-    spec = CaseSpec.from_dict(json.loads((case / "case.json").read_text())["spec"])
+    spec = CaseSpec.from_dict(read_record(case / "case.json")["spec"])
     return f"case at T = {t / spec.t_scale:.3g} (resumes)" if t else "case written"
 
 
 def _finished(case: Path) -> bool:
     rj = case / "run.json"
-    return rj.exists() and json.loads(rj.read_text())["status"] == "finished"
+    return rj.exists() and read_record(rj).get("status") == "finished"
 
 
 def _same_source(a: dict | None, b: dict | None) -> bool:
@@ -292,9 +293,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"interrupted by {signal.Signals(signum).name}{where}; results published so "
               "far are kept (make study-resume continues)", file=sys.stderr, flush=True)
         return INTERRUPTED[signum]
-    except (outdirs.OutDirError, LockError) as exc:  # a foreign directory, a case in use
+    except (outdirs.OutDirError, LockError, RecordError, InitError, SpecError,
+            FileNotFoundError) as exc:
+        # a foreign directory, a case in use, a damaged record, a missing or unusable source
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except RunError as exc:  # a step that is not the solver failed (mesh, mapping, set-up)
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     finally:
         for s, h in old.items():
             signal.signal(s, h)

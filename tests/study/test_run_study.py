@@ -139,3 +139,19 @@ def test_a_directory_that_is_not_a_study_run_is_never_replaced(finished, tmp_pat
         run_study._publish(_run(), run_study.spec_of(_run()), finished, mine, None, None, None)
     shutil.rmtree(mine)
     assert run_study.main(args) == 0 and made_by(mine) == "study"
+
+
+def test_a_missing_or_damaged_source_is_one_line_and_exit_2(tmp_path, capsys):
+    args = ["--mesh", "tiny", "--only", "open100_OEM", "--cases", str(tmp_path / "cases"),
+            "--results", str(tmp_path / "res")]
+    assert run_study.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "spinup_100 is not a foamcases case: no case.json" in err[0]
+    src = tmp_path / "cases" / "tiny" / "spinup_100"
+    src.mkdir(parents=True)
+    (src / "case.json").write_text('{"foamcases_version": "0.1.0", "spec": {')
+    assert run_study.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: {src / 'case.json'} is damaged (not valid JSON at line 1, column "
+                   "41): restore it from a copy, or move it aside"]
+    assert not (tmp_path / "res" / "tiny" / "open100_OEM").exists()
