@@ -125,8 +125,10 @@ def plot_pod(path: str | Path, by_plane: Mapping[str, Mapping], case: str,
                 if k >= dec.modes.shape[0]:
                     continue
                 m = dec.modes[k]
-                ax.tripcolor(xyz[:, 0], xyz[:, 1], m[:, 2], cmap="RdBu_r", shading="gouraud")
-                step = max(xyz.shape[0] // 300, 1)
+                # flat shading and few arrows: a mode is noisy, and Gouraud shading of noise
+                # makes a PNG of most of a megabyte
+                ax.tripcolor(xyz[:, 0], xyz[:, 1], m[:, 2], cmap="RdBu_r", shading="flat")
+                step = max(xyz.shape[0] // 100, 1)
                 ax.quiver(xyz[::step, 0], xyz[::step, 1], m[::step, 0], m[::step, 1],
                           color="k", width=0.004)
                 ax.set_title(f"{name} mode {k + 1}: {100 * dec.energy_fraction[k]:.1f} %")
@@ -138,7 +140,8 @@ def plot_pod(path: str | Path, by_plane: Mapping[str, Mapping], case: str,
             ax.set_xlabel("t V_b / R")
             ax.set_title(f"{case}, {name}: first pair")
             ax.legend(loc="upper right", fontsize=8)
-    return _save(fig, path)
+    fig.savefig(path, dpi=80)  # small panels of noisy fields: a lower resolution suffices
+    return fig
 
 
 def plot_plane_maps(path: str | Path, maps: Mapping[str, tuple[np.ndarray, np.ndarray]],
@@ -156,7 +159,7 @@ def plot_plane_maps(path: str | Path, maps: Mapping[str, tuple[np.ndarray, np.nd
             ok = np.isfinite(v)
             if ok.sum() >= 3:
                 mappable = ax.tripcolor(xyz[ok, 0], xyz[ok, 1], v[ok], cmap="magma",
-                                        vmin=vmin, vmax=vmax, shading="gouraud")
+                                        vmin=vmin, vmax=vmax, shading="flat")
             ax.set_aspect("equal")
             ax.set_title(f"{case}, {name}")
             ax.set_xticks([])

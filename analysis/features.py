@@ -487,6 +487,21 @@ def compare(coarse, fine) -> dict:
     a, b = coarse.summary.get("recirculation"), fine.summary.get("recirculation")
     if a and b:
         d["recirculation_volume_diff"] = a["total_volume"] - b["total_volume"]
+    a, b = coarse.summary.get("resolution"), fine.summary.get("resolution")
+    if a and b and None not in (a["cylinder"]["volume_fraction_M_above"],
+                                b["cylinder"]["volume_fraction_M_above"]):
+        d["M_above_0.2_cylinder_diff"] = (a["cylinder"]["volume_fraction_M_above"]
+                                          - b["cylinder"]["volume_fraction_M_above"])
+    a, b = coarse.summary.get("wall_stats"), fine.summary.get("wall_stats")
+    if a and b and "liner" in a["patches"] and "liner" in b["patches"]:
+        ya, yb = a["patches"]["liner"]["yplus_mean"], b["patches"]["liner"]["yplus_mean"]
+        if ya is not None and yb is not None:
+            d["yplus_liner_mean_diff"] = ya - yb
+    a, b = coarse.summary.get("vortex_core_motion"), fine.summary.get("vortex_core_motion")
+    if a and b:
+        for name in planeseries.SERIES_PLANES:
+            if a[name]["St"] is not None and b[name]["St"] is not None:
+                d[f"St_{name}_diff"] = a[name]["St"] - b[name]["St"]
     a, b = coarse.summary.get("streamline_rotation"), fine.summary.get("streamline_rotation")
     if a and b:
         for la, lb in zip(a["lines"], b["lines"], strict=True):
