@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from analysis.__main__ import main
@@ -206,9 +207,14 @@ def test_committed_coarse_ladder():
     diff = abs(s[0]["swirl_number"][1] - s[1]["swirl_number"][1])
     se = math.hypot(s[0]["swirl_number_sem"]["sem"][1], s[1]["swirl_number_sem"]["sem"][1])
     assert diff < se and t["status"] == "not resolved by sampling"
-    # the axial deficit from the profiles, as the study's README prints it (0.80 -> 0.46)
+    # the axial deficit: V_z at the profile point nearest the vortex axis over the profile's
+    # maximum, read here straight from each level's committed profile CSV
     vz = res["measures"]["Vz_axis_over_max.z1"]["values"]
-    assert round(vz[0], 2) == 0.46 and round(vz[1], 2) == 0.80
+    for n, got in zip(names, vz, strict=True):
+        c = np.genfromtxt(RUNS / n / f"{n}_profile_z1.csv", delimiter=",", names=True)
+        want = c["Vz_over_Vb"][np.argmin(np.abs(c["x_over_R_shifted"]))] / c["Vz_over_Vb"].max()
+        assert got == pytest.approx(want, rel=1e-12)
+    assert vz[0] < 0.6 * vz[1]  # the deficit deepens from n = 14.5 to n = 20
     # no separation zone on n = 10: undefined
     sep = res["measures"]["separation_length_over_R"]["triplets"][0]
     assert sep["status"] == "undefined" and "level 3: no separation zone" == sep["reason"]
