@@ -151,8 +151,12 @@ def _print_measures(s: dict[str, Any]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from .parallel import session as slabs
     from .solver import run, stored_run  # numba compiles or loads its cache on import
 
+    if slabs.worker():  # under mpirun, ranks > 0 step their slabs for rank 0
+        with threads.use_threads(args.threads):
+            return slabs.serve()
     case = CASES[args.case]
     given = {k: v for k, v in vars(args).items() if k not in OWN_OPTIONS}
     base = None
@@ -160,7 +164,7 @@ def _run(args: argparse.Namespace) -> int:
         rundir.check(args.out, resume=True, force=False)
         base = stored_run(args.out, case)["parameters"]
     cp, sp = _split(case, given, base)
-    with threads.use_threads(args.threads):
+    with threads.use_threads(args.threads), slabs.session(case.physics(cp), sp):
         s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet,
                 force=args.replace)
     pps = s["particle_steps_per_second"]

@@ -28,6 +28,7 @@ from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rat
 from .filters import remesh_strength
 from .integrators import get_integrator
 from .interpolation import kernel_threads, m2p, node_positions, p2m, remesh
+from .parallel import session as parallel_session
 from .params import MIN_N, Physics, SolverParams
 from .progress import bar as progress_bar
 from .resources import check_memory
@@ -155,7 +156,10 @@ def advance(
     ``filter_scale`` < 1 for a step shortened to land on the end time: with
     ``filter_scaling = "step"`` the filter acts per remesh, so a short step gets a
     proportionally weaker one (else -dE/dt spikes there); the time scaling has it already.
+    Under mpirun the ranks step their slabs of the mesh (hrsph_ref/parallel).
     """
+    if (slabs := parallel_session.active()) is not None:
+        return slabs.advance(state, phys, sp, dt, gnorm, filter_scale)
     rhs = stage_rhs(phys, sp, state.m, on_nodes=state.since_remesh == 0)
     with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
         x, u = get_integrator(sp.integrator)([state.x, state.u], state.t, dt, rhs)

@@ -1,0 +1,206 @@
+"""The particle solver under ``mpirun -np N python -m hrsph_ref run CASE ...``.
+
+Rank 0 runs the serial run loop unchanged (options, checks, the lock, the time step, the
+records, checkpoints and files: solver.run); its steps go through ``Decomposed.advance``,
+which has every rank, rank 0 included, step its slab (step.py) and gathers the new particles
+to rank 0. So the time step, the records and the files are the serial code's on the same
+arrays, a checkpoint is the serial one (a run resumes on any rank count, serial included),
+and the ranks > 0 (``serve``) keep their slab's particles from one step to the next: after a
+remesh every particle sits on a node of its own slab, so the next step needs no exchange of
+particles. Particles that were not remeshed (``remesh_every`` > 1) are handed out again by
+rank 0 at the next step, each to the owner of its nearest node.
+
+mpi4py is imported only under an MPI launcher, so a serial run needs neither mpi4py nor MPI.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from .. import process
+from ..interpolation import node_positions
+from ..params import Physics, SolverParams
+from .decomposition import Slab, check_ranks, ghost_width
+from .step import Particles, advance
+
+# Set by the launchers for each rank: Open MPI's mpirun, PMI(x) of srun and MPICH.
+LAUNCHER_VARS = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE")
+
+_active: Decomposed | None = None
+
+
+def under_mpi() -> bool:
+    """True when an MPI launcher started this process (even on one rank)."""
+    return any(v in os.environ for v in LAUNCHER_VARS)
+
+
+def _comm() -> Any:
+    from mpi4py import MPI  # here only: a serial run does not need it
+
+    return MPI.COMM_WORLD
+
+
+def worker() -> bool:
+    """A rank other than 0 under an MPI launcher."""
+    return under_mpi() and _comm().Get_rank() > 0
+
+
+def active() -> Decomposed | None:
+    """The decomposition of rank 0's run under MPI; None in a serial run."""
+    return _active
+
+
+def make_slab(comm: Any, phys: Physics, sp: SolverParams) -> Slab:
+    g = ghost_width(sp.kernel, sp.remesh_kernel, sp.fd_order, sp.filter_order)
+    check_ranks(phys.n, comm.Get_size(), g)
+    return Slab(phys.shape, comm.Get_rank(), comm.Get_size(), g)
+
+
+class _Engine:
+    """A rank's slab and particles between steps."""
+
+    def __init__(self, comm: Any) -> None:
+        self.comm = comm
+        self.part: Particles | None = None
+
+    def step(self, arg: tuple, handed: Particles | None) -> tuple[Particles, float, int]:
+        phys, sp, t, dt, strain, since, strength = arg
+        slab = make_slab(self.comm, phys, sp)
+        if handed is not None:
+            self.part = handed
+        assert self.part is not None
+        part, strain, since = advance(self.comm, slab, phys, sp, self.part, t, dt, strain,
+                                      since, strength)
+        self.part = part
+        return part, strain, since
+
+
+def _hand_out(slab: Slab, x: np.ndarray, u: np.ndarray, m: np.ndarray, h: float,
+              on_nodes: bool) -> list[tuple]:
+    """Per rank: (indices, Particles) of the particles it owns (the owned nodes in C order
+    when they sit on the nodes, else those whose nearest node is on its slab)."""
+    out = []
+    owner = None if on_nodes else slab.nearest_owner(x[-1], h)
+    for r in range(slab.ranks):
+        s = Slab(slab.shape, r, slab.ranks, slab.ghosts)
+        idx = s.owned_indices() if on_nodes else np.flatnonzero(owner == r)
+        xr = x[:, idx]
+        out.append((idx, Particles(xr, u[:, idx], m[idx], s.shifts(xr[-1], h), on_nodes)))
+    return out
+
+
+class Decomposed:
+    """Rank 0's side: solver.advance on every rank's slab."""
+
+    def __init__(self, comm: Any) -> None:
+        self.comm = comm
+        self.engine = _Engine(comm)
+        self.last: Any = None  # the State this object returned last: the ranks hold it
+        self.indices: list[np.ndarray] = []
+
+    def advance(self, state: Any, phys: Physics, sp: SolverParams, dt: float, gnorm: float,
+                filter_scale: float = 1.0) -> Any:
+        from ..solver import State, filter_strength
+
+        comm = self.comm
+        slab = make_slab(comm, phys, sp)  # a refusal here is rank 0's ValueError
+        strain = state.strain + dt * gnorm
+        since = state.since_remesh
+        strength = filter_strength(sp, phys, dt * (since + 1), filter_scale)
+        held = state is self.last and since == 0
+        arg = (phys, sp, state.t, dt, strain, since, strength)
+        with process.deferred():  # every rank is in the step: a signal waits for its end
+            _bcast(comm, "step", (arg, held))
+            handed = None
+            if not held:
+                parts = _hand_out(slab, state.x, state.u, state.m, phys.h, since == 0)
+                self.indices = [idx for idx, _ in parts]
+                handed = comm.scatter([p for _, p in parts], root=0)
+            part, strain, since = self.engine.step(arg, handed)
+            pieces = comm.gather(part if since > 0 else (part.u, part.m), root=0)
+        x, u, m = _assemble(slab, pieces, self.indices, state, since == 0, phys.h)
+        new = State(state.t + dt, state.step + 1, x, u, m, strain, since)
+        self.last = new
+        return new
+
+
+def _assemble(slab: Slab, pieces: list, indices: list[np.ndarray], state: Any,
+              remeshed: bool, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The global (x, u, m) in the serial order from every rank's particles."""
+    shape, dim = slab.shape, len(slab.shape)
+    if remeshed:
+        u = np.empty((dim, *shape))
+        m = np.empty(shape)
+        for r, (ur, mr) in enumerate(pieces):
+            s = Slab(shape, r, slab.ranks, slab.ghosts)
+            k0, k1 = s.bounds
+            u[..., k0:k1] = ur.reshape((dim, *s.owned_shape))
+            m[..., k0:k1] = mr.reshape(s.owned_shape)
+        return node_positions(shape, h), u.reshape(dim, -1), m.reshape(-1)
+    x, u, m = np.empty_like(state.x), np.empty_like(state.u), np.empty_like(state.m)
+    for idx, p in zip(indices, pieces, strict=True):
+        x[:, idx], u[:, idx], m[idx] = p.x, p.u, p.m
+    return x, u, m
+
+
+def _bcast(comm: Any, cmd: str, arg: Any = None) -> None:
+    comm.bcast((cmd, arg), root=0)
+
+
+def serve() -> int:
+    """The loop of a rank other than 0: rank 0's steps until it ends (exit code 0).
+
+    A stop signal is rank 0's to handle (it writes the checkpoint and the summary after the
+    step under way, which needs these ranks), so it is ignored here."""
+    from ..solver import Instability
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
+    comm = _comm()
+    engine = _Engine(comm)
+    try:
+        while True:
+            cmd, arg = comm.bcast(None, root=0)
+            if cmd == "exit":
+                return 0
+            step_arg, held = arg
+            handed = None if held else comm.scatter(None, root=0)
+            try:
+                part, _, since = engine.step(step_arg, handed)
+            except Instability:  # every rank saw it (the checks are reductions): rank 0 stops
+                continue
+            comm.gather(part if since > 0 else (part.u, part.m), root=0)
+    except Exception:  # a rank that failed would leave the others waiting: end them all
+        import traceback
+
+        traceback.print_exc()
+        comm.Abort(1)
+        return 1
+
+
+@contextlib.contextmanager
+def session(phys: Physics | None = None, sp: SolverParams | None = None) -> Iterator[None]:
+    """Rank 0's run under MPI: its steps shared by every rank, which are released at its
+    end, whatever the end; ``phys`` and ``sp`` given, too many ranks for them are refused
+    (ValueError) before the run. Outside MPI: nothing."""
+    global _active
+    if not under_mpi():
+        yield
+        return
+    comm = _comm()
+    try:
+        if phys is not None and sp is not None:
+            make_slab(comm, phys, sp)
+        _active = Decomposed(comm)
+        yield
+    finally:
+        _active = None
+        if comm.Get_size() > 1:
+            with process.deferred():
+                _bcast(comm, "exit")
