@@ -29,7 +29,7 @@ from foamcases.initial import InitError, check_source
 from foamcases.lock import LockError
 from foamcases.records import RecordError, read_record
 from foamcases.runner import RunError, run_case
-from foamcases.spec import PRESET_SCALE, CaseSpec, Resolution, SpecError
+from foamcases.spec import CELLS_PER_RANK_MIN, PRESET_SCALE, CaseSpec, Resolution, SpecError
 
 from .plan import NP, Run, plan
 
@@ -45,12 +45,13 @@ MONITOR_ROWS = 2000
 
 
 def spec_of(run: Run) -> CaseSpec:
-    base = CaseSpec(opening=run.opening, model=run.model, mesh=run.preset or run.mesh, np=NP,
+    base = CaseSpec(opening=run.opening, model=run.model, mesh=run.preset or run.mesh, np=1,
                     T_1=run.T_1, T_2=run.T_2, max_co=run.max_co, write_interval_T=run.write_T,
                     inlet_intensity=run.intensity, **SAMPLING)
-    if run.preset or run.mesh not in PRESET_SCALE or run.scale == PRESET_SCALE[run.mesh]:
-        return base
-    return dataclasses.replace(base, resolution=Resolution.from_scale(run.scale, base))
+    if not (run.preset or run.mesh not in PRESET_SCALE or run.scale == PRESET_SCALE[run.mesh]):
+        base = dataclasses.replace(base, resolution=Resolution.from_scale(run.scale, base))
+    # NP ranks where the mesh has the cells for them (the smallest ladder meshes run serially)
+    return dataclasses.replace(base, np=max(1, min(NP, base.cells // CELLS_PER_RANK_MIN)))
 
 
 def _same_flow(a: CaseSpec, b: CaseSpec) -> bool:
