@@ -165,6 +165,8 @@ def _main() -> None:
     ap.add_argument("--rows-from", type=Path,
                     help="tabulate the rows a previous run printed to this log (no new run)")
     ap.add_argument("--out", default="foamcases_cost", help="results/<out>.md and .csv")
+    ap.add_argument("--machine", default="quiet machine",
+                    help="the machine's state when --rows-from's run was taken")
     ap.add_argument("--decompose", type=int, default=0,
                     help="also decompose the finest measured preset into this many ranks")
     a = ap.parse_args()
@@ -227,7 +229,7 @@ def _main() -> None:
         "are those of a real run"
         + (f", started from the developed flow of `{a.developed}` mapped onto each mesh"
            if a.developed else "")
-        + (f". Rows tabulated from the log of that run, `{a.rows_from.name}` (quiet machine)."
+        + (f". Rows tabulated from the log of that run, `{a.rows_from.name}` ({a.machine})."
            if a.rows_from else f". Load average at the end: {os.getloadavg()[0]:.1f} (2 cores)."),
         "",
         "| preset | cells | ranks | s/step | core µs/cell-step | dt | max Co | steps T=0..30 "
@@ -259,7 +261,7 @@ def _main() -> None:
                   "| model | s/step | relative to OEM |", "|---|---:|---:|"]
         lines += [f"| {r['model']} | {r['s_per_step']:.4g} | "
                   f"{r['s_per_step'] / ref['s_per_step']:.2f} |" for r in mrows]
-    if a.decompose and not a.rows_from:
+    if a.decompose:
         finest = max((r for r in rows if _measured(r)), key=lambda r: r["cells"])["preset"]
         lines += [""] + decompose(finest, a.decompose, work)
     (RESULTS / f"{a.out}.md").write_text("\n".join(lines) + "\n")
