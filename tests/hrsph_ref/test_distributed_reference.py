@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -117,3 +118,44 @@ def test_pencils_on_one_rank_are_numpys_transforms():
     fh = p.fft.forward(f, p.fw)
     assert np.abs(fh - np.fft.rfftn(f)).max() < 1e-12 * np.abs(fh).max()
     assert np.abs(p.fft.backward(fh, p.bw) - f).max() < 1e-13
+
+
+@pytest.mark.slow
+def test_sigterm_under_mpirun_stops_with_a_checkpoint_that_resumes_on_other_rank_counts(
+        tmp_path):
+    # Stopped by SIGTERM to mpirun on 2 ranks (rank 0 writes checkpoint and summary; Open MPI
+    # waits odls_base_sigkill_timeout before killing), resumed on 3 ranks: the serial
+    # straight run's history.
+    import signal
+    import time
+
+    args = ["--n", "32", "--re", "1600", "--t-end", "2.0", "--dt", "0.02"]
+    out = tmp_path / "run"
+    env = dict(mpi_env(), OMPI_MCA_odls_base_sigkill_timeout="120")
+    cmd = [MPIRUN, "-np", "2", "--oversubscribe", sys.executable, "-m", "hrsph_ref",
+           "reference", "taylor-green-3d", *args, "--threads", "1", "--out", str(out)]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    seen, deadline = "", time.monotonic() + 600
+    # the progress bar on rank 0's stderr: a tenth of the run done
+    while max(map(int, re.findall(r"(\d+)%", seen)), default=0) < 10:
+        chunk = os.read(p.stderr.fileno(), 256).decode(errors="replace")
+        assert chunk and time.monotonic() < deadline, seen[-2000:]
+        seen += chunk
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=600)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
+    assert 0 < s["steps"] < 100
+    r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-m",
+                        "hrsph_ref", "reference", "taylor-green-3d", *args, "--quiet",
+                        "--threads", "1", "--resume", "--out", str(out)],
+                       capture_output=True, text=True, env=mpi_env(), timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    case = get_case("taylor-green-3d")
+    straight = run_reference(case, case.params(n=32, re=1600.0, t_end=2.0),
+                             ReferenceParams(dt=0.02), tmp_path / "serial", progress=False)
+    done = json.loads((out / "summary.json").read_text())
+    assert done["status"] == "completed" and done["steps"] == straight["steps"] == 100
+    a, b = np.load(tmp_path / "serial/checkpoint.npz"), np.load(out / "checkpoint.npz")
+    for k in ("history/kinetic_energy", "history/enstrophy", "uh"):
+        assert np.abs(b[k] - a[k]).max() <= 1e-12 * np.abs(a[k]).max(), k
