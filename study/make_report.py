@@ -26,6 +26,7 @@ import numpy as np
 
 from analysis import corefit, figures
 from analysis.report import FIT_RADIUS, CaseResult, compare
+from foamcases.models import MODELS as LES_MODELS
 
 STUDY = Path(__file__).resolve().parent
 RUNS = STUDY / "runs"
@@ -41,6 +42,7 @@ class StudyRun:
     study: dict
     run: dict
     profiles: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=dict)
+    variant: str = ""  # the model as it ran, by its OpenFOAM class (DOEM or DOEMvw)
 
     @property
     def core_hours(self) -> float:
@@ -68,6 +70,28 @@ def _csv(path: Path) -> dict[str, np.ndarray]:
             enumerate(head)}
 
 
+def model_as_run(case: dict) -> str:
+    """The model a case ran, named by its OpenFOAM class: a DOEM case written while DOEM was
+    the volume-weighted dynamicGlobalKEqn is DOEMvw."""
+    les = case.get("les_model", {})
+    by_class = {m.foam_type: name for name, m in LES_MODELS.items()}
+    return by_class.get(les.get("openfoam_type"), les.get("name", "?"))
+
+
+def doem_note(runs: dict[str, StudyRun]) -> str:
+    """Which DOEM each of the study's DOEM runs used."""
+    doem = sorted(r.name for r in runs.values() if r.summary["model"] == "DOEM")
+    if not doem:
+        return "No run of this study used DOEM."
+    groups = {v: [n for n in doem if runs[n].variant == v] for v in ("DOEMvw", "DOEM")}
+    said = [f"{', '.join(groups['DOEMvw'])} ran DOEMvw, the volume-weighted variant "
+            "(`dynamicGlobalKEqn`)" if groups["DOEMvw"] else "",
+            f"{', '.join(groups['DOEM'])} ran the source's `dynOneEqEddy` (DOEM)"
+            if groups["DOEM"] else "no run has used the source's `dynOneEqEddy` (DOEM) yet"]
+    return ("Which DOEM: " + "; ".join(p for p in said if p) + ". What this study says of "
+            "DOEM is said of the variant each run names; docs/les-models.md compares the two.")
+
+
 def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
     out = {}
     for d in sorted(runs_dir.iterdir()) if runs_dir.is_dir() else []:
@@ -77,6 +101,7 @@ def load_runs(runs_dir: Path = RUNS) -> dict[str, StudyRun]:
         summary = json.loads(sj.read_text())[d.name]
         r = StudyRun(d.name, d, summary, json.loads((d / "study_run.json").read_text()),
                      json.loads((d / "run.json").read_text()))
+        r.variant = model_as_run(json.loads((d / "case.json").read_text()))
         for key in PROFILE_LINES:
             f = d / f"{d.name}_profile_{key}.csv"
             if f.exists():
@@ -442,12 +467,13 @@ def tables(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         S = s["swirl_number"] or [None] * 7
         w = s["averaging_window"] or {}
         lines.append(
-            f"| {r.name} | {s['opening']:g} | {s['model']} | {s['cells']} | "
+            f"| {r.name} | {s['opening']:g} | {r.variant} | {s['cells']} | "
             f"{fmt(r.study['T_start'])} -> {fmt(r.study['T_2'])} ({fmt(w.get('T_1'))}) | "
             f"{r.steps} | {fmt(r.core_hours)} | {fmt(r.run['total']['wall_s'] / 60)} | "
             f"{fmt(r.co_max)} | {fmt(S[1])} | {fmt(S[3])} | {fmt(S[5])} | "
             f"{fmt(S[6])} | {fmt((s['stat_error'] or {}).get('eps'))} |")
     t["runs_table"] = "\n".join(lines)
+    t["doem_variant"] = doem_note(runs)
     lines = [f"| {mesh} run | scale (cells/R) | cells | steps | core h | max abs S diff "
              "| V_z rms z1/z3/z5 | V_theta rms z1/z3/z5 | core h per T | S std. error (max) "
              "| Q z1..z6 |",

@@ -27,6 +27,7 @@ from analysis.report import write_report_into
 from foamcases.dictionaries import write_case
 from foamcases.initial import InitError, check_source
 from foamcases.lock import LockError
+from foamcases.models import model as les_model
 from foamcases.records import RecordError, read_record
 from foamcases.runner import RunError, run_case
 from foamcases.spec import CELLS_PER_RANK_MIN, PRESET_SCALE, CaseSpec, Resolution, SpecError
@@ -138,8 +139,11 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
     if case.exists() and any(case.iterdir()):
         rec = read_record(case / "case.json") if (case / "case.json").exists() \
             else None
+        # the same model class too: a DOEM case written when DOEM was dynamicGlobalKEqn (now
+        # DOEMvw) is not continued as the source's dynOneEqEddy
         same = rec is not None and _same_flow(CaseSpec.from_dict(rec["spec"]), spec) and \
-            _same_source(rec.get("init_from"), init)
+            _same_source(rec.get("init_from"), init) and \
+            rec.get("les_model", {}).get("openfoam_type") == les_model(spec.model).foam_type
         if same and not force:
             resume = True  # an interrupted (or finished, not yet analysed) run: continue it
         elif not force:

@@ -134,3 +134,21 @@ def test_a_swap_left_half_done_is_not_read_as_a_run(tmp_path):
     assert runs["open100_LDOEM"].summary["swirl_number"] == \
         json.loads((src / "summary.json").read_text())["open100_LDOEM"]["swirl_number"]
     assert [s.mesh for s in make_report.load_studies(tmp_path)] == ["tiny"]
+
+
+def test_a_run_is_named_by_the_model_class_it_ran():
+    # DOEM's class changed: the runs record which one they ran, and the report names that.
+    assert make_report.model_as_run(
+        {"les_model": {"name": "DOEM", "openfoam_type": "dynamicGlobalKEqn"}}) == "DOEMvw"
+    assert make_report.model_as_run(
+        {"les_model": {"name": "DOEM", "openfoam_type": "dynOneEqEddy"}}) == "DOEM"
+    assert make_report.model_as_run(
+        {"les_model": {"name": "LDOEM", "openfoam_type": "dynamicKEqn"}}) == "LDOEM"
+    for mesh in MESHES:
+        for p in (STUDY / "runs" / mesh).glob("*_DOEM/case.json"):
+            if not (p.parent / "summary.json").exists():  # a failed run: not in the table
+                continue
+            cls = json.loads(p.read_text())["les_model"]["openfoam_type"]
+            row = next(r for r in _table_rows((STUDY / "README.md").read_text(),
+                                              f"{mesh} run") if r[0] == p.parent.name)
+            assert row[2] == {"dynamicGlobalKEqn": "DOEMvw", "dynOneEqEddy": "DOEM"}[cls]
