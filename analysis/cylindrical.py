@@ -1,4 +1,4 @@
-"""Cylindrical components about an axis parallel to z, and the vortex centre (SPEC A.6).
+"""Cylindrical components about an axis parallel to z, and the vortex centre (docs/analysis.md).
 
 Conventions shared with the readers: a plane is face centres ``xyz`` (N, 3), face areas
 ``area`` (N,) and Cartesian velocity ``U`` (N, 3); a profile line is ``x`` (M,) along y = 0
@@ -141,7 +141,7 @@ def vortex_centre_line(
 def shift_profile(
     x: ArrayLike, values: ArrayLike, x0: float, onto: ArrayLike | None = None
 ) -> tuple[FloatArray, FloatArray]:
-    """Move a profile so that the vortex centre ``x0`` is at x = 0 (SPEC A.6).
+    """Move a profile so that the vortex centre ``x0`` is at x = 0 (the experiment's frame).
 
     Returns (x - x0, values); with ``onto`` the values are linearly interpolated onto that
     grid instead (NaN outside the shifted range), so that several cases share one x axis.

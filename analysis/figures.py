@@ -1,4 +1,4 @@
-"""Figures of the in-cylinder study (SPEC A.6) with matplotlib, Agg only.
+"""Figures of the in-cylinder study with matplotlib, Agg only.
 
 Each function draws from arrays, saves one PNG to ``path`` and returns the Figure (so that a
 test can count what was drawn). No pyplot: a bare ``Figure`` keeps no global state, needs no

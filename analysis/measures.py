@@ -1,4 +1,4 @@
-"""The measures of SPEC A.6 as plain functions on arrays (no I/O).
+"""The measures of the in-cylinder flow (docs/analysis.md) as plain functions on arrays (no I/O).
 
 Input conventions: see ``analysis.cylindrical``. Lengths are in units of R, velocities in
 units of V_b and times in the units of ``t`` (the project uses T = t V_b / L_c). rho is

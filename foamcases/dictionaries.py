@@ -36,7 +36,7 @@ DICTIONARIES = (
 SCRIPTS = ("Allrun", "Allclean", "job.slurm")
 # Planes sit a hair above their nominal z so a plane never coincides with a layer of faces.
 PLANE_OFFSET = 1e-6
-# Points along a profile line (SPEC A.6: x from -R to R at y = 0).
+# Points along a profile line (x from -R to R at y = 0).
 LINE_POINTS = 201
 
 
@@ -206,7 +206,7 @@ def inlet_u(spec: CaseSpec, centres=None) -> str:
         field = f"nonuniform List<vector>\n{len(ref)}\n(\n{vals}\n)"
         lines = [
             "// White noise of intensity I (rms of each component = I |U_i|) about the",
-            "// SPEC A.3 inlet velocity at each face centre.",
+            "// The inlet velocity at each face centre.",
             "type            turbulentInlet;",
             f"fluctuationScale ({i:g} {i:g} {i:g});",
             "alpha           0.1;",

@@ -1,4 +1,4 @@
-"""CaseSpec: every parameter of a case (SPEC A.2-A.4), its validation and its derived numbers.
+"""CaseSpec: every parameter of a case (docs/case.md), its validation and its derived numbers.
 
 All lengths are in units of the cylinder radius R and velocities in units of V_b unless the
 user sets R and V_b otherwise; OpenFOAM's time is t (R / V_b units), the non-dimensional time is
@@ -19,7 +19,7 @@ ALL_MODELS = MODELS + ("DOEMvw",)
 RESOLVED_PRESETS = ("res1", "res2", "res3")
 PRESETS = ("tiny", "coarse", "medium", "paper") + RESOLVED_PRESETS
 
-# Planes and lines of SPEC A.6, in units of R.
+# The sampled planes and lines (docs/analysis.md), in units of R.
 PLANES_Z_OVER_R = (0.00, 1.72, 2.77, 3.82, 4.87, 5.93, 6.98)
 PROFILE_PLANES = (1, 3, 5)
 MONITOR_OVER_R = (0.27, 0.0, 0.55)
@@ -98,10 +98,10 @@ class Resolution:
         )
 
 
-# Cells per R for each preset; chosen so the cell counts land where the issue asks
+# Cells per R for each preset; chosen so the cell counts land in the ranges below
 # (tiny <= 20 k, coarse 100-200 k, medium ~1 M, paper ~8 M) at the default geometry.
 # coarse is 14.5, not 15: 14 cells per quarter circle instead of 15 make the steps 7 % longer
-# and the cells 15 % fewer, which brings T = 25-30 on 2 ranks to about 40 min (issue 2).
+# and the cells 15 % fewer, which brings T = 25-30 on 2 ranks to about 40 min.
 PRESET_SCALE = {"tiny": 7.0, "coarse": 14.5, "medium": 31.0, "paper": 62.0}
 
 
@@ -111,7 +111,7 @@ def _real(v: object) -> bool:
 
 @dataclass(frozen=True)
 class CaseSpec:
-    # geometry (SPEC A.2); R is the length scale
+    # geometry; R is the length scale
     R: float = 1.0
     opening: float = 1.0
     h: float | None = None  # port height; None: from the design swirl number S_d_target
@@ -121,13 +121,13 @@ class CaseSpec:
     R_e: float = 0.5
     L_e: float = 4.0
     core_fraction: float = 0.7  # corner radius of the O-grid's core square, as a fraction of R_e
-    # flow (SPEC A.2-A.3)
+    # flow and boundary conditions
     V_b: float = 1.0
     Re: float = 1.0e5
     V_r_i: float = 0.23
     V_theta_i: float = 0.11
     inlet_intensity: float = 0.0
-    # model and numerics (SPEC A.4-A.5)
+    # model and numerics
     model: str = "LDOEM"
     mesh: str = "coarse"
     resolution: Resolution | None = None  # overrides the preset when given
@@ -203,7 +203,7 @@ class CaseSpec:
             raise SpecError(f"np (MPI ranks) must be an integer in [1, 4096], got {self.np!r}")
         if self.h is not None and self.h > 10 * self.R:
             raise SpecError(f"h must be in (0, 10 R] = (0, {10 * self.R}], got {self.h!r}")
-        # The planes of SPEC A.6 must lie inside the cylinder, clear of the head.
+        # The sampled planes must lie inside the cylinder, clear of the head.
         zmax = PLANES_Z_OVER_R[-1] * self.R
         if self.L_c <= zmax + 0.5 * self.R:
             raise SpecError(

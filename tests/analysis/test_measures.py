@@ -1,4 +1,4 @@
-"""SPEC A.6 measures against synthetic fields with known answers."""
+"""The in-cylinder measures against synthetic fields with known answers."""
 
 from __future__ import annotations
 
@@ -120,7 +120,7 @@ def test_to_cylindrical_pure_rotation_and_radial():
 
 
 def test_plug_flow_solid_body_on_graded_polar_mesh():
-    """S = Omega R / (2 V_b), F_zz_norm = 1, F_tz_norm = Omega R / (2 V_b) (SPEC A.6 check).
+    """S = Omega R / (2 V_b), F_zz_norm = 1, F_tz_norm = Omega R / (2 V_b) (plug flow).
 
     Faces are exact annular sectors, so sum(area) = pi R^2 and F_zz_norm = 1 to round-off.
     F_theta_z = Omega V_b sum(r_c^2 A): the midpoint rule at the centroid misses exactly the
@@ -202,7 +202,7 @@ def test_resolved_turbulent_angular_momentum_flux_of_a_known_correlation():
 
 
 def test_design_swirl_thesis_numbers_and_delta():
-    # SPEC A.2: V_theta,i = 0.11, V_r,i = 0.23, h = 1.087 R give S_d = 0.22
+    # V_theta,i = 0.11, V_r,i = 0.23, h = 1.087 R give S_d = 0.22
     assert design_swirl(0.11, 0.23, 1.087, 1.0) == pytest.approx(0.22, abs=5e-4)
     assert design_swirl(0.11, 0.23, 2 * 1.087, 2.0) == pytest.approx(0.22, abs=5e-4)
     assert boundary_layer_delta(1e5) == pytest.approx(0.37 / 10.0, rel=1e-12)  # 1e5^-0.2 = 0.1

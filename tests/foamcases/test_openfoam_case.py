@@ -205,7 +205,7 @@ def test_runaway_courant_number_stops_with_reason_and_log(tmp_path):
 
 
 def test_inlet_turbulence_intensity_is_white_noise_about_the_mean(tmp_path):
-    # Intensity I: each component fluctuates with rms I |U_i| about the SPEC A.3 inlet
+    # Intensity I: each component fluctuates with rms I |U_i| about the inlet
     # velocity; the volume flux keeps its mean.
     intensity = 0.1
     spec = CaseSpec(**SHORT, opening=1.0, model="OEM", inlet_intensity=intensity)

@@ -24,7 +24,7 @@ from foamcases.spec import CaseSpec, Resolution, SpecError
 # A tiny case with a write every T = 0.1 (the defaults write every T = 1, past T_2 = 0.3).
 SMALL = ["--mesh", "tiny", "--model", "OEM", "--t1", "0", "--t2", "0.3",
          "--write-interval", "0.1"]
-SPEC = {"mesh": "tiny", "model": "OEM", "T_1": 0.0, "T_2": 0.3, "write_interval_T": 0.1}
+BASE = {"mesh": "tiny", "model": "OEM", "T_1": 0.0, "T_2": 0.3, "write_interval_T": 0.1}
 
 
 def _tree(d: Path) -> dict[str, str]:
@@ -74,7 +74,7 @@ def test_force_never_empties_the_working_directory(tmp_path, monkeypatch, capsys
 def test_force_replaces_a_case_through_a_sibling_and_a_failure_keeps_it(tmp_path, monkeypatch):
     import foamcases.dictionaries as dictionaries
 
-    case = write_case(CaseSpec(**SPEC), tmp_path / "c")
+    case = write_case(CaseSpec(**BASE), tmp_path / "c")
     (case / "log.pisoFoam").write_text("a run's log\n")  # results of the old case
     before = _tree(case)
 
@@ -83,11 +83,11 @@ def test_force_replaces_a_case_through_a_sibling_and_a_failure_keeps_it(tmp_path
 
     monkeypatch.setattr(dictionaries, "check_with_pyfoam", broken)
     with pytest.raises(ValueError, match="not valid OpenFOAM syntax"):
-        write_case(CaseSpec(**{**SPEC, "model": "LDOEM"}), case, force=True)
+        write_case(CaseSpec(**{**BASE, "model": "LDOEM"}), case, force=True)
     assert _tree(case) == before  # the old case is whole
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]  # no sibling left behind
     monkeypatch.undo()
-    new = write_case(CaseSpec(**{**SPEC, "model": "LDOEM"}), case, force=True)
+    new = write_case(CaseSpec(**{**BASE, "model": "LDOEM"}), case, force=True)
     assert new == case.resolve()
     assert read_case(case)[0].model == "LDOEM" and not (case / "log.pisoFoam").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]
@@ -97,7 +97,7 @@ def test_force_replaces_a_case_through_a_sibling_and_a_failure_keeps_it(tmp_path
 def test_a_case_meshed_while_written_records_its_final_path(tmp_path):
     # inlet_intensity > 0 runs blockMesh while writing, in the temporary sibling: its log
     # and case.json must name the case's own path once it is renamed into place.
-    spec = CaseSpec(**{**SPEC, "inlet_intensity": 0.05})
+    spec = CaseSpec(**{**BASE, "inlet_intensity": 0.05})
     case = write_case(spec, tmp_path / "turb")
     write_case(spec, case, force=True)
     log = (case / "log.blockMesh").read_text()
@@ -107,10 +107,10 @@ def test_a_case_meshed_while_written_records_its_final_path(tmp_path):
 
 
 def test_force_refuses_a_case_being_run(tmp_path):
-    case = write_case(CaseSpec(**SPEC), tmp_path / "c")
+    case = write_case(CaseSpec(**BASE), tmp_path / "c")
     before = _tree(case)
     with case_lock(case, lambda s: None), pytest.raises(CaseExistsError, match="being run"):
-        write_case(CaseSpec(**SPEC), case, force=True)
+        write_case(CaseSpec(**BASE), case, force=True)
     after = _tree(case)
     assert after.pop(LOCK_NAME) and after == before
 
@@ -230,7 +230,7 @@ def test_a_path_openfoam_cannot_take_is_refused(tmp_path, capsys):
                                     "[1, 2]", '{"foamcases_version": "0.1.0"}',
                                     '{"foamcases_version": "0.1.0", "spec": {"np": "x"}}'])
 def test_a_damaged_case_json_is_named(tmp_path, capsys, cmd, damage):
-    case = write_case(CaseSpec(**SPEC), tmp_path / "c")
+    case = write_case(CaseSpec(**BASE), tmp_path / "c")
     (case / "case.json").write_text(damage)
     assert main([cmd, str(case)]) == 2
     line = _error_line(capsys)
@@ -239,7 +239,7 @@ def test_a_damaged_case_json_is_named(tmp_path, capsys, cmd, damage):
 
 
 def test_a_damaged_run_json_is_named_by_info(tmp_path, capsys):
-    case = write_case(CaseSpec(**SPEC), tmp_path / "c")
+    case = write_case(CaseSpec(**BASE), tmp_path / "c")
     (case / "run.json").write_text('{"status": "fini')
     assert main(["info", str(case)]) == 2
     assert f"{case / 'run.json'} is damaged (not valid JSON at line 1" in _error_line(capsys)
@@ -249,7 +249,7 @@ def test_a_damaged_run_json_is_named_by_info(tmp_path, capsys):
 # ---- the lock ---------------------------------------------------------------------------------
 
 def test_a_held_lock_refuses_and_a_stale_one_is_taken_over(tmp_path):
-    case = write_case(CaseSpec(**SPEC), tmp_path / "c")
+    case = write_case(CaseSpec(**BASE), tmp_path / "c")
     said: list[str] = []
     with case_lock(case, said.append):
         with pytest.raises(LockError, match=f"being run by process {os.getpid()}"):
@@ -293,7 +293,7 @@ def test_stop_ends_every_process_of_the_session(tmp_path):
 
 def _fake_source(tmp_path: Path) -> tuple[Path, str]:
     """A case with a written time: 0/'s fields with OpenFOAM's closing line, as it writes."""
-    src = write_case(CaseSpec(**SPEC), tmp_path / "src")
+    src = write_case(CaseSpec(**BASE), tmp_path / "src")
     t = "0.5"
     (src / t).mkdir()
     end = "// " + "*" * 73 + " //\n"
@@ -304,7 +304,7 @@ def _fake_source(tmp_path: Path) -> tuple[Path, str]:
 
 def test_a_cut_source_field_is_named_before_the_case_is_written(tmp_path, capsys):
     src, t = _fake_source(tmp_path)
-    spec = CaseSpec(**{**SPEC, "T_2": 0.3})
+    spec = CaseSpec(**{**BASE, "T_2": 0.3})
     assert check_source(spec, src)["time"] == t
     u = src / t / "U"
     whole = u.read_text()
@@ -330,7 +330,7 @@ def test_a_damaged_source_run_json_is_named(tmp_path):
     src, _ = _fake_source(tmp_path)
     (src / "run.json").write_text("{")
     with pytest.raises(RecordError, match=f"{src / 'run.json'} is damaged"):
-        check_source(CaseSpec(**SPEC), src)
+        check_source(CaseSpec(**BASE), src)
 
 
 def test_unmapped_fields_are_the_ones_mapfields_did_not_interpolate():
@@ -343,7 +343,7 @@ def test_unmapped_fields_are_the_ones_mapfields_did_not_interpolate():
 def test_a_write_cut_by_a_kill_is_set_aside_not_deleted(tmp_path):
     from foamcases.runner import latest_time, set_aside_cut_writes
 
-    case = write_case(CaseSpec(**{**SPEC, "np": 2}), tmp_path / "c")
+    case = write_case(CaseSpec(**{**BASE, "np": 2}), tmp_path / "c")
     end = "// " + "*" * 73 + " //\n"
     for i in range(2):
         for t in ("0.1", "0.2"):

@@ -12,7 +12,7 @@ from foamcases.spec import CaseSpec, Resolution, SpecError
 
 def test_defaults_match_the_thesis_numbers():
     s = CaseSpec()
-    # SPEC A.2: S_d = 0.22 gives h = 1.087 R, continuity gives R_i = 2.0 R.
+    # The default geometry: S_d = 0.22 gives h = 1.087 R, continuity gives R_i = 2.0 R.
     assert s.S_d == pytest.approx(0.22, rel=1e-12)
     assert s.port_height == pytest.approx(0.11 / 0.23 * 2 / (4 * 0.22), rel=1e-12)
     assert s.port_height == pytest.approx(1.087, abs=5e-4)
