@@ -19,7 +19,7 @@ pytestmark = pytest.mark.openfoam
 
 @pytest.fixture(scope="module")
 def mesh_case(tmp_path_factory):
-    case = write_case(CaseSpec(mesh="tiny", model="OEM", T_1=0.02, T_2=0.06),
+    case = write_case(CaseSpec(mesh="tiny", model="OEM", T_1=0.02, T_2=0.06, write_interval_T=0.03),
                       tmp_path_factory.mktemp("fl") / "c")
     with (case / "log.blockMesh").open("w") as fh:
         assert subprocess.call(["blockMesh"], cwd=case, stdout=fh, stderr=subprocess.STDOUT,
