@@ -106,13 +106,12 @@ class Slab:
         return self.bounds[0] - self.ghosts
 
     def shifts(self, z: Array, h: float) -> Array:
-        """Per particle of this slab: the amount to subtract from its last coordinate so
-        that it sits in the extended slab (a particle on the far side of the periodic
-        boundary is brought round by a multiple of the domain)."""
-        n, k0 = self.shape[-1], self.bounds[0]
-        rel = z / h - k0
-        wraps = np.round((rel - 0.5 * self.planes) / n)
-        return (self.origin() + n * wraps) * h
+        """Per particle of this slab (at the start of a step): the amount to subtract from
+        its last coordinate so that it sits in the extended slab, within half a cell of its
+        nearest node (a particle across the periodic boundary is brought round by the
+        domain's length)."""
+        wraps = np.floor(np.rint(z / h) / self.shape[-1])
+        return (self.origin() + self.shape[-1] * wraps) * h
 
     def local_positions(self, x: Array, shift: Array) -> Array:
         xl = x.copy()
@@ -151,8 +150,18 @@ class Slab:
         return owner[k]
 
     def halo_bytes(self, fields: int) -> int:
-        """Bytes this rank sends per exchange (fold or fill) of ``fields`` float64 fields."""
+        """Bytes this rank sends (and receives) per exchange, fold or fill, of ``fields``
+        float64 fields: G planes to each neighbour."""
         return 2 * self.ghosts * int(np.prod(self.shape[:-1])) * fields * 8
+
+    def step_halo_bytes(self, stages: int = 3, on_nodes: bool = True,
+                        remesh: bool = True) -> int:
+        """Bytes this rank sends (and receives) in the halo exchanges of one step of mass and
+        impulse (d + 1 fields): a fold and a fill per stage (only the fill where the
+        particles sit on the nodes: the first stage of a step after a remesh), and a fold
+        and a fill for the remesh."""
+        exchanges = 2 * stages - (1 if on_nodes else 0) + (2 if remesh else 0)
+        return exchanges * self.halo_bytes(len(self.shape) + 1)
 
 
 # ----------------------------------------------------------------------------- the exchanges

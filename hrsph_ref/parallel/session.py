@@ -185,18 +185,23 @@ def serve() -> int:
 
 
 @contextlib.contextmanager
-def session(phys: Physics | None = None, sp: SolverParams | None = None) -> Iterator[None]:
+def session(case: Any = None, cp: Any = None, sp: SolverParams | None = None
+            ) -> Iterator[None]:
     """Rank 0's run under MPI: its steps shared by every rank, which are released at its
-    end, whatever the end; ``phys`` and ``sp`` given, too many ranks for them are refused
-    (ValueError) before the run. Outside MPI: nothing."""
+    end, whatever the end. Given the run, refuses (ValueError) before it starts too many
+    ranks for its mesh, and a penalised case on more than one rank (its step is not
+    decomposed). Outside MPI: nothing."""
     global _active
     if not under_mpi():
         yield
         return
     comm = _comm()
     try:
-        if phys is not None and sp is not None:
-            make_slab(comm, phys, sp)
+        if case is not None and sp is not None:
+            if case.penalty is not None and comm.Get_size() > 1:
+                raise ValueError(f"{case.name} is a penalised case, whose step is not "
+                                 "decomposed on MPI ranks: run it on one (without mpirun)")
+            make_slab(comm, case.physics(cp), sp)
         _active = Decomposed(comm)
         yield
     finally:

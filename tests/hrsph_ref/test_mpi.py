@@ -1,0 +1,176 @@
+"""The particle solver under mpirun (slab decomposition, hrsph_ref/parallel) against the serial
+code path: 20 steps of the 3-D Taylor-Green vortex at n = 32 on 1, 2 and 3 ranks (3 does not
+divide 32: uneven slabs), the 2-D one with particles off the nodes between remeshings, and a
+run resumed on another rank count."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hrsph_ref import solver
+from hrsph_ref.cases import get_case
+from hrsph_ref.params import SolverParams
+
+MPIRUN = shutil.which("mpirun")
+MISSING = ("mpirun is not installed (make test installs openmpi-bin)" if MPIRUN is None
+           else "mpi4py is not installed (make test installs it)"
+           if importlib.util.find_spec("mpi4py") is None else None)
+pytestmark = pytest.mark.skipif(MISSING is not None, reason=str(MISSING))
+
+# The acoustic step binds: t_end 0.3 is 20 steps at n = 32 in 3-D, 0.05 in 2-D (c = 10).
+TG3D = ("taylor-green-3d", {"n": 32, "t_end": 0.3}, {})
+# Remeshed every third step: particles start steps off the nodes and are handed out again.
+TG2D = ("taylor-green-2d", {"n": 32, "t_end": 0.05}, {"remesh_every": 3, "kernel": "m6"})
+
+
+ERRORS = ("history/linf", "history/l2")
+
+
+def mpi_env() -> dict[str, str]:
+    """Open MPI refuses root without these (CI runs as root)."""
+    return dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                OMPI_MCA_rmaps_base_oversubscribe="1")
+
+
+def _options(params: dict) -> list[str]:
+    return [a for k, v in params.items() for a in (f"--{k.replace('_', '-')}", str(v))]
+
+
+def mpirun(ranks: int, spec: tuple, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    name, cp, sp = spec
+    cmd = [MPIRUN, "-np", str(ranks), "--oversubscribe", sys.executable, "-m", "hrsph_ref",
+           "run", name, *_options(cp), *_options(sp), *extra, "--quiet", "--threads", "1",
+           "--out", str(out)]
+    return subprocess.run(cmd, capture_output=True, text=True, env=mpi_env(), timeout=900)
+
+
+def serial_run(spec: tuple, out: Path) -> dict:
+    name, cp, sp = spec
+    case = get_case(name)
+    s = solver.run(case, case.params(**cp), SolverParams(**sp), out, progress=False)
+    assert s["status"] == "completed" and s["steps"] == 20
+    return s
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    root = tmp_path_factory.mktemp("serial")
+    serial_run(TG3D, root / "3d")
+    serial_run(TG2D, root / "2d")
+    return root
+
+
+def assert_same_run(a: Path, b: Path, rel: float = 1e-12) -> None:
+    """b's recorded history (full precision, in its checkpoint) and final particles are a's."""
+    ca, cb = np.load(a / "checkpoint.npz"), np.load(b / "checkpoint.npz")
+    history = [k for k in ca.files if k.startswith("history/") and ca[k].dtype.kind == "f"]
+    assert "history/kinetic_energy" in history
+    assert sorted(ca.files) == sorted(cb.files)
+    for k in history:
+        x, y = ca[k], cb[k]
+        assert np.array_equal(np.isnan(x), np.isnan(y)), k
+        ok = ~np.isnan(x)
+        # momentum is round-off about zero (relative to the mass times the velocity scale 1),
+        # the 2-D errors are differences of velocities of order 1: relative to that
+        scale = (ca["history/mass"][0] if "momentum" in k else 1.0 if k in ERRORS
+                 else np.abs(x[ok]).max())
+        assert np.abs(y[ok] - x[ok]).max() <= rel * scale, k
+    for k in ("x", "u", "m"):
+        assert np.abs(cb[k] - ca[k]).max() <= 1e-10 * np.abs(ca[k]).max(), k
+    sa = json.loads((a / "summary.json").read_text())
+    sb = json.loads((b / "summary.json").read_text())
+    assert (sb["status"], sb["steps"], sb["binding_counts"], sb["remeshes"]) == (
+        sa["status"], sa["steps"], sa["binding_counts"], sa["remeshes"])
+    assert sorted(sb["files"]) == sorted(sa["files"])
+
+
+@pytest.mark.parametrize("ranks", [1, 2, 3])
+def test_3d_energy_history_is_the_serial_one(serial, tmp_path, ranks):
+    r = mpirun(ranks, TG3D, tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(serial / "3d", tmp_path / "run")
+
+
+def test_2d_off_node_particles_are_handed_out_again(serial, tmp_path):
+    r = mpirun(3, TG2D, tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(serial / "2d", tmp_path / "run")
+
+
+def test_run_resumes_on_another_rank_count(serial, tmp_path):
+    # 3 ranks to half-way, then 2 ranks to the end: the checkpoint is the serial one.
+    name, cp, sp = TG2D
+    half = (name, {**cp, "t_end": 0.025}, sp)
+    r = mpirun(3, half, tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["steps"] == 10
+    r = mpirun(2, TG2D, tmp_path / "run", "--resume")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(serial / "2d", tmp_path / "run")
+
+
+def test_too_many_ranks_are_refused_before_the_run(tmp_path):
+    # n = 8 on 2 ranks: slabs of 4 planes, thinner than the 5 ghost planes of M'4 at order 2
+    r = mpirun(2, ("taylor-green-2d", {"n": 8, "t_end": 0.01}, {}), tmp_path / "run")
+    assert r.returncode == 2
+    assert "2 MPI ranks are too many for n = 8" in r.stderr
+    assert "allowed at most 1 ranks" in r.stderr
+    assert not (tmp_path / "run").exists()
+
+
+# One step of a rank's slab with the communicator wrapped to count the bytes it sends.
+COUNT_SCRIPT = """
+import json, sys
+import numpy as np
+from mpi4py import MPI
+from hrsph_ref.cases import get_case
+from hrsph_ref.params import SolverParams
+from hrsph_ref.parallel import session, step
+
+class Counting:
+    def __init__(self, comm):
+        self.comm, self.sent = comm, 0
+    def Sendrecv(self, sendbuf, **kw):
+        self.sent += sendbuf.nbytes
+        return self.comm.Sendrecv(sendbuf, **kw)
+    def __getattr__(self, name):
+        return getattr(self.comm, name)
+
+case = get_case("taylor-green-3d")
+phys = case.physics(case.params(n=16))
+sp = SolverParams()
+comm = Counting(MPI.COMM_WORLD)
+slab = session.make_slab(comm, phys, sp)
+x, u, m = case.initial(case.params(n=16), phys)
+part = session._hand_out(slab, x, u, m, phys.h, True)[slab.rank][1]
+step.advance(comm, slab, phys, sp, part, 0.0, 0.01, 0.0, 0, 0.0)
+print(json.dumps({"rank": slab.rank, "sent": comm.sent, "model": slab.step_halo_bytes()}))
+"""
+
+
+def test_halo_volume_per_step_is_the_model(tmp_path):
+    r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-c",
+                        COUNT_SCRIPT], capture_output=True, text=True, env=mpi_env(),
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
+    assert sorted(row["rank"] for row in rows) == [0, 1, 2]
+    # 16^3 on 3 ranks, M'4 at order 2: 5 ghost planes of 16 x 16 nodes, 4 fields, 7 exchanges
+    for row in rows:
+        assert row["sent"] == row["model"] == 7 * 2 * 5 * 16 * 16 * 4 * 8
+
+
+def test_penalised_case_is_refused_on_two_ranks(tmp_path):
+    r = mpirun(2, ("poiseuille", {"n": 16}, {}), tmp_path / "run")
+    assert r.returncode == 2
+    assert "poiseuille is a penalised case" in r.stderr
+    assert not (tmp_path / "run").exists()
