@@ -83,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Hybrid remeshed SPH (hrSPH): particles carry the flow, a mesh carries "
         "the right-hand side; M'4 remeshing, RK3, weakly compressible Navier-Stokes.",
     )
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,reference,list}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,reference,job,list}")
     run = sub.add_parser("run", help="run a case", description="Run a case into a directory.")
     cases = run.add_subparsers(dest="case", required=True, metavar="CASE",
                                help=", ".join(CASES))
@@ -111,6 +111,9 @@ def _parser() -> argparse.ArgumentParser:
                  "5 min; the same options)")
         c.add_argument("--quiet", action="store_true", help="no progress bar")
         _add_threads(c)
+    from .job import add_parser as add_job
+
+    add_job(sub, _add_fields, CASES)  # `job reference CASE ... --ranks N --out DIR`
     sub.add_parser("list", help="cases, their parameters and defaults")
     return p
 
@@ -164,7 +167,7 @@ def _run(args: argparse.Namespace) -> int:
         rundir.check(args.out, resume=True, force=False)
         base = stored_run(args.out, case)["parameters"]
     cp, sp = _split(case, given, base)
-    with threads.use_threads(args.threads), slabs.session(case, cp, sp):
+    with threads.use_threads(args.threads), slabs.session(case.physics(cp), sp):
         s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet,
                 force=args.replace)
     pps = s["particle_steps_per_second"]
@@ -231,6 +234,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "list":
         _list()
         return 0
+    if args.command == "job":
+        from . import job
+
+        try:
+            return job.main(args, CASES, _option)
+        except ValueError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     try:
         with process.long_run():
             return _reference(args) if args.command == "reference" else _run(args)

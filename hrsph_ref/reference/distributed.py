@@ -130,8 +130,9 @@ class PencilFFT:
         for t in self.transfers:
             p, r = t.comm.Get_size(), t.comm.Get_rank()
             whole = int(np.prod(t.subshapeA)) * t.dtype.itemsize
-            kept = whole // t.subshapeA[t.axisB] * _blockdist(t.shape[t.axisB], p, r)[0]
-            total += whole - kept  # the part along B's axis that stays here is not sent
+            # the block holds axis A whole; the part of it this rank holds in B stays here
+            kept = whole // t.subshapeA[t.axisA] * _blockdist(t.shape[t.axisA], p, r)[0]
+            total += whole - kept
         return total
 
 
