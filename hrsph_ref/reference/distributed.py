@@ -47,8 +47,12 @@ def under_mpi() -> bool:
 
 
 def _comm() -> Any:
-    from mpi4py import MPI  # here only: a serial run does not need it
-
+    try:
+        from mpi4py import MPI  # here only: a serial run does not need it
+    except ImportError as err:
+        found = next(v for v in LAUNCHER_VARS if v in os.environ)
+        raise ValueError(f"this process runs under an MPI launcher ({found} is set) but "
+                         f"mpi4py is not installed: pip install -e '.[mpi]'") from err
     return MPI.COMM_WORLD
 
 
@@ -348,9 +352,10 @@ class _Engine:
 
     def run(self, cmd: str, arg: Any) -> Any:
         p = self.p
-        if cmd == "load":
-            block = p.state_block()
-            self.state = np.ascontiguousarray(self.comm.bcast(arg, root=0)[block])
+        if cmd == "load":  # rank 0's whole state, each rank sent its own block only
+            blocks = self.comm.gather(p.state_block(), root=0)
+            parts = None if blocks is None else [np.ascontiguousarray(arg[b]) for b in blocks]
+            self.state = self.comm.scatter(parts, root=0)
             return None
         assert self.state is not None
         if cmd == "step":

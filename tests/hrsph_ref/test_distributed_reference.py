@@ -159,3 +159,22 @@ def test_sigterm_under_mpirun_stops_with_a_checkpoint_that_resumes_on_other_rank
     a, b = np.load(tmp_path / "serial/checkpoint.npz"), np.load(out / "checkpoint.npz")
     for k in ("history/kinetic_energy", "history/enstrophy", "uh"):
         assert np.abs(b[k] - a[k]).max() <= 1e-12 * np.abs(a[k]).max(), k
+
+
+def test_mpirun_2d_reference_is_the_serial_run(tmp_path):
+    # the 2-D cases on pencils too: the double shear layer (nonlinear, its time step from the
+    # CFL number, so the steps' dt are the serial run's only if the velocity is) on 3 ranks
+    case = get_case("double-shear-layer")
+    run_reference(case, case.params(n=32, re=1000.0, t_end=0.3), ReferenceParams(),
+                  tmp_path / "serial", progress=False)
+    r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-m", "hrsph_ref",
+                        "reference", "double-shear-layer", "--n", "32", "--re", "1000",
+                        "--t-end", "0.3", "--quiet", "--threads", "1", "--out",
+                        str(tmp_path / "run")], capture_output=True, text=True, env=mpi_env(),
+                       timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    a, b = np.load(tmp_path / "serial/checkpoint.npz"), np.load(tmp_path / "run/checkpoint.npz")
+    assert a["dts"].shape == b["dts"].shape and len(a["dts"]) > 10
+    for k in ("dts", "history/kinetic_energy", "history/enstrophy", "uh"):
+        assert np.abs(b[k] - a[k]).max() <= 1e-12 * np.abs(a[k]).max(), k
+    assert a["history/enstrophy"][-1] != pytest.approx(a["history/enstrophy"][0], rel=1e-3)
