@@ -37,10 +37,11 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from .foamenv import foam_env
+
 LIB_NAME = "libengineLESModels.so"
 OPENFOAM_API = "1912"  # the API the C++ sources are written against
 SOURCE_DIR = Path(__file__).resolve().parent / "lesmodels"
-DEBIAN_ETC = "/usr/share/openfoam"  # Debian binaries need WM_PROJECT_DIR pointing here
 DEBIAN_SOLVER = "/usr/bin/pisoFoam"
 # Bumped whenever the build recipe itself changes, so that old stamps are invalidated.
 RECIPE_VERSION = "1"
@@ -214,9 +215,7 @@ def detect_openfoam(env: dict[str, str]) -> FoamInstall:
             "OpenFOAM is not installed: no pisoFoam on PATH. On Debian 12 install v1912 with "
             "'apt-get install openfoam', or activate an OpenFOAM v1912 environment."
         )
-    run_env = dict(env)
-    run_env.setdefault("WM_PROJECT_DIR", DEBIAN_ETC)
-    out = _run([solver, "-help"], env=run_env, timeout=120).stdout
+    out = _run([solver, "-help"], env=foam_env(env), timeout=120).stdout
     using = _USING_RE.search(out)
     arch = _ARCH_RE.search(out)
     if using is None or arch is None:
@@ -259,7 +258,7 @@ def _debian_package_versions() -> tuple[str, str]:
 
 def _foam_libdir(solver: str) -> Path:
     """Folder of the libOpenFOAM.so that the solver links (Debian: /usr/lib)."""
-    res = _run(["ldd", solver], env={**os.environ, "WM_PROJECT_DIR": DEBIAN_ETC})
+    res = _run(["ldd", solver], env=foam_env(debian=True))
     match = re.search(r"libOpenFOAM\.so\s*=>\s*(\S+)", res.stdout)
     if match is None:
         raise BuildError(f"could not locate libOpenFOAM.so of {solver}:\n{_tail(res.stdout)}")
@@ -545,7 +544,7 @@ def build_models(force: bool = False, log: Log = print) -> Path:
         source_version = ""
     else:
         route = "debian"
-        foam = detect_openfoam({**os.environ, "WM_PROJECT_DIR": DEBIAN_ETC})
+        foam = detect_openfoam(foam_env(debian=True))
         binary_version, source_version = _debian_package_versions()
         route_id = binary_version
     target = library_file()

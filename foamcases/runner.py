@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .dictionaries import read_case
 from .errors import RunError
+from .foamenv import foam_env
 from .history import History, entry_from_log
 from .initial import InitError, field_file_problem, is_mapped, map_fields
 from .lock import case_lock
@@ -21,22 +22,6 @@ from .logs import DIVERGED_RESIDUAL, LogState, parse_log
 from .paths import check_foam_path
 from .process import armed, interruptions, raise_pending, start, stop
 from .spec import CaseSpec
-
-FOAM_ENV = {
-    "WM_PROJECT_DIR": "/usr/share/openfoam",
-    # Open MPI refuses root without these (CI runs as root).
-    "OMPI_ALLOW_RUN_AS_ROOT": "1",
-    "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-    # Two ranks on two cores: do not oversubscribe warnings, do not bind to busy cores.
-    "OMPI_MCA_rmaps_base_oversubscribe": "1",
-}
-
-
-def foam_env() -> dict[str, str]:
-    env = dict(os.environ)
-    for k, v in FOAM_ENV.items():
-        env.setdefault(k, v)
-    return env
 
 
 def require_openfoam() -> None:

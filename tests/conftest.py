@@ -7,11 +7,11 @@ import shutil
 
 import pytest
 
+from foamcases.foamenv import foam_env
 from hrsph_ref.process import keep_freed_memory
 
-os.environ.setdefault("WM_PROJECT_DIR", "/usr/share/openfoam")
-os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
-os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+# Tests that call OpenFOAM or mpirun directly get what the runner gives them.
+os.environ.update(foam_env())
 os.environ.setdefault("MPLBACKEND", "Agg")
 # Ranks yield the core while they wait: several mpirun jobs at once (a developer's machine
 # with a background run) otherwise spin against each other and slow every one of them.

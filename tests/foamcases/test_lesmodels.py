@@ -8,7 +8,6 @@ the mesh geometry, the simple filter and the Gauss gradient) and compared to 1e-
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
@@ -21,6 +20,7 @@ import pytest
 
 from foamcases import build
 from foamcases.build import BuildError, build_models
+from foamcases.foamenv import foam_env
 
 from . import ofreference as ofr
 
@@ -66,12 +66,8 @@ def _write(path: Path, cls: str, obj: str, body: str) -> None:
 
 
 def _foam_env() -> dict[str, str]:
-    env = dict(os.environ)
-    if build.wmake_environment() is None:
-        env["WM_PROJECT_DIR"] = build.DEBIAN_ETC
-    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
-    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-    return env
+    # Debian's binaries unless a wmake environment is active (as build_models chooses).
+    return foam_env(debian=build.wmake_environment() is None)
 
 
 def _run(app: str, case: Path) -> str:
