@@ -1,6 +1,6 @@
 """Read what a foamcases case wrote: planes, lines, probe, fluxes, cost; full fields via pyvista.
 
-Layout written by the case's function objects (templates/system/controlDict):
+Layout written by the case's function objects (foamcases/templates/system/controlDict):
     postProcessing/planes/<t>/z0..z6.vtp, meridional.vtp   cutting planes (cell values)
     postProcessing/lines/<t>/<set>_<f1>_<f2>...xy          sets z1, z3, z5 (along x), wall (z)
     postProcessing/probes/<t0>/U, p                         monitor point, every step

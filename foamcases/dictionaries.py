@@ -1,4 +1,4 @@
-"""Fill templates/ from a CaseSpec, write a case directory, check it with PyFoam."""
+"""Fill foamcases/templates/ from a CaseSpec, write a case directory, check it with PyFoam."""
 
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ from .paths import check_foam_path
 from .records import RecordError, read_record
 from .spec import MONITOR_OVER_R, PLANES_Z_OVER_R, PROFILE_PLANES, CaseSpec, SpecError
 
-TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+# Package data (pyproject.toml), so a wheel install writes cases as the checkout does.
+TEMPLATES = Path(__file__).resolve().parent / "templates"
 DICTIONARIES = (
     "system/blockMeshDict",
     "system/controlDict",

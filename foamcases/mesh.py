@@ -11,7 +11,7 @@ def _fmt(p: tuple[float, float, float]) -> str:
 
 
 def blockmesh_fields(spec: CaseSpec) -> dict[str, str]:
-    """The placeholders of templates/system/blockMeshDict."""
+    """The placeholders of foamcases/templates/system/blockMeshDict."""
     topo: Topology = topology(spec)
     verts = topo.used_vertices()
     index = {v: i for i, v in enumerate(verts)}

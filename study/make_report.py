@@ -539,7 +539,7 @@ def profile_rows(runs: dict[str, StudyRun]) -> dict[str, str]:
             "sep_rows": "\n".join(sep)}
 
 
-# @{name}, as in templates/: braces alone stay free for the prose (LaTeX, shell).
+# @{name}, as in foamcases/templates/: braces alone stay free for the prose (LaTeX, shell).
 PLACEHOLDER = re.compile(r"@\{([A-Za-z_][A-Za-z0-9_.]*)\}")
 
 
