@@ -113,12 +113,16 @@ def step_limits(
     state: State, phys: Physics, sp: SolverParams
 ) -> tuple[dict[str, float], dict[str, float], float]:
     """Safety and stability limits of the next step, and ||grad u||_inf."""
-    _, um = mesh_fields(state, phys, sp)
-    grad = op.velocity_gradient(um, phys.h, sp.fd_order)
-    gnorm = ts.velocity_gradient_norm(grad)
-    nu = phys.nu
-    if sp.model == "smagorinsky":
-        nu += float(smagorinsky_viscosity(strain_rate(grad), sp.cs, phys.h).max())
+    if (slabs := parallel_session.active()) is not None:  # maxima over the ranks' slabs
+        gnorm, nu_t = slabs.gradient_maxima(state, phys, sp)
+        nu = phys.nu + nu_t
+    else:
+        _, um = mesh_fields(state, phys, sp)
+        grad = op.velocity_gradient(um, phys.h, sp.fd_order)
+        gnorm = ts.velocity_gradient_norm(grad)
+        nu = phys.nu
+        if sp.model == "smagorinsky":
+            nu += float(smagorinsky_viscosity(strain_rate(grad), sp.cs, phys.h).max())
     safe = ts.limits(gnorm, phys.h, phys.c, nu, sp.cfl, sp.acoustic_cfl, sp.viscous_cfl,
                      phys.dim, sp.fd_order)
     stable = ts.stable_limits(gnorm, phys.h, phys.c, nu, phys.dim, sp.fd_order)

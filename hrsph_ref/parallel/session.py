@@ -27,7 +27,7 @@ from .. import process
 from ..interpolation import node_positions
 from ..params import Physics, SolverParams
 from .decomposition import Slab, check_ranks, ghost_width
-from .step import Particles, advance
+from .step import Particles, advance, gradient_maxima
 
 # Set by the launchers for each rank: Open MPI's mpirun, PMI(x) of srun and MPICH.
 LAUNCHER_VARS = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE")
@@ -80,6 +80,13 @@ class _Engine:
         self.part = part
         return part, strain, since
 
+    def maxima(self, arg: tuple, handed: Particles | None) -> tuple[float, float]:
+        phys, sp = arg
+        if handed is not None:
+            self.part = handed
+        assert self.part is not None
+        return gradient_maxima(self.comm, make_slab(self.comm, phys, sp), phys, sp, self.part)
+
 
 def _hand_out(slab: Slab, x: np.ndarray, u: np.ndarray, m: np.ndarray, h: float,
               on_nodes: bool) -> list[tuple]:
@@ -104,6 +111,23 @@ class Decomposed:
         self.last: Any = None  # the State this object returned last: the ranks hold it
         self.indices: list[np.ndarray] = []
 
+    def _hand_out(self, state: Any, slab: Slab, h: float) -> Particles:
+        """Rank 0's share of ``state``, the other ranks' sent (after the command)."""
+        parts = _hand_out(slab, state.x, state.u, state.m, h, state.since_remesh == 0)
+        self.indices = [idx for idx, _ in parts]
+        return self.comm.scatter([p for _, p in parts], root=0)
+
+    def gradient_maxima(self, state: Any, phys: Physics, sp: SolverParams
+                        ) -> tuple[float, float]:
+        """(||grad u||_inf, the largest nu_t) of ``state`` over every rank's slab."""
+        slab = make_slab(self.comm, phys, sp)
+        held = state is self.last
+        with process.deferred():
+            _bcast(self.comm, "maxima", ((phys, sp), held))
+            handed = None if held else self._hand_out(state, slab, phys.h)
+            self.last = state  # the ranks hold it now
+            return self.engine.maxima((phys, sp), handed)
+
     def advance(self, state: Any, phys: Physics, sp: SolverParams, dt: float, gnorm: float,
                 filter_scale: float = 1.0) -> Any:
         from ..solver import State, filter_strength
@@ -117,11 +141,7 @@ class Decomposed:
         arg = (phys, sp, state.t, dt, strain, since, strength)
         with process.deferred():  # every rank is in the step: a signal waits for its end
             _bcast(comm, "step", (arg, held))
-            handed = None
-            if not held:
-                parts = _hand_out(slab, state.x, state.u, state.m, phys.h, since == 0)
-                self.indices = [idx for idx, _ in parts]
-                handed = comm.scatter([p for _, p in parts], root=0)
+            handed = None if held else self._hand_out(state, slab, phys.h)
             part, strain, since = self.engine.step(arg, handed)
             pieces = comm.gather(part if since > 0 else (part.u, part.m), root=0)
         x, u, m = _assemble(slab, pieces, self.indices, state, since == 0, phys.h)
@@ -171,6 +191,9 @@ def serve() -> int:
                 return 0
             step_arg, held = arg
             handed = None if held else comm.scatter(None, root=0)
+            if cmd == "maxima":
+                engine.maxima(step_arg, handed)
+                continue
             try:
                 part, _, since = engine.step(step_arg, handed)
             except Instability:  # every rank saw it (the checks are reductions): rank 0 stops

@@ -15,7 +15,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..equations import acceleration, pressure
+from .. import operators as op
+from .. import timestep as ts
+from ..equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
 from ..filters import high_order_filter
 from ..integrators import get_integrator
 from ..interpolation import m2p, p2m
@@ -157,3 +159,30 @@ def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Partic
             raise _instability(f"density went negative in remeshing (min mass {-neg:.3g})")
         strain, since = 0.0, 0
     return part, strain, since
+
+
+def gradient_maxima(comm: Any, slab: Slab, phys: Physics, sp: SolverParams,
+                    part: Particles) -> tuple[float, float]:
+    """(||grad u||_inf, the largest nu_t, 0 without a sub-grid model) of the mesh velocity,
+    as solver.step_limits has them: maxima over the ranks' owned nodes (Allreduce), +inf
+    where a rank's are not finite."""
+    from mpi4py import MPI
+
+    if part.on_nodes:  # the mesh velocity is the particles' (solver.mesh_fields)
+        um = np.zeros((phys.dim, *slab.ext_shape))
+        slab.owned(um)[...] = part.u.reshape((phys.dim, *slab.owned_shape))
+        fill(comm, slab, um)
+    else:
+        xl = slab.local_positions(part.x, part.shift)
+        q = np.concatenate([part.m[None], part.m[None] * part.u])
+        mesh = scatter(comm, slab, xl, q, phys.h, sp.kernel, sp.backend)
+        um = mesh[1:] / mesh[0]
+    # the stencils reach fd_order / 2 <= ghosts planes: right on the owned ones
+    grad = np.ascontiguousarray(slab.owned(op.velocity_gradient(um, phys.h, sp.fd_order)))
+    local = [ts.velocity_gradient_norm(grad), 0.0]
+    if sp.model == "smagorinsky":
+        local[1] = float(smagorinsky_viscosity(strain_rate(grad), sp.cs, phys.h).max())
+    local = [v if math.isfinite(v) else math.inf for v in local]
+    out = np.empty(2)
+    comm.Allreduce(np.array(local), out, op=MPI.MAX)
+    return float(out[0]), float(out[1])

@@ -174,3 +174,52 @@ def test_penalised_case_is_refused_on_two_ranks(tmp_path):
     assert r.returncode == 2
     assert "poiseuille is a penalised case" in r.stderr
     assert not (tmp_path / "run").exists()
+
+
+# The time step's maxima over 3 ranks' slabs (16^3: 5 ghost planes at order 2, slabs of 6, 5, 5)
+# against the serial step_limits on rank 0.
+MAXIMA_SCRIPT = """
+import json
+import numpy as np
+from mpi4py import MPI
+from hrsph_ref import solver
+from hrsph_ref.cases import get_case
+from hrsph_ref.params import SolverParams
+from hrsph_ref.parallel import session
+
+comm = MPI.COMM_WORLD
+case = get_case("taylor-green-3d")
+cp = case.params(n=16)
+phys = case.physics(cp)
+sp = SolverParams(model="smagorinsky", fd_order=2)
+x, u, m = case.initial(cp, phys)
+rng = np.random.default_rng(3)
+moved = x + rng.uniform(-0.4, 0.4, x.shape) * phys.h  # off the nodes, as between remeshings
+rows = []
+for xs, since in ((x, 0), (moved, 1)):
+    state = solver.State(0.0, 0, xs, u * 1.7, m, since_remesh=since)
+    if comm.Get_rank() > 0:
+        session.serve()
+        continue
+    _, _, g_serial = solver.step_limits(state, phys, sp)
+    nu_serial = solver.step_limits(state, phys, sp)[0]["viscous"]
+    with session.session():
+        _, _, g = solver.step_limits(state, phys, sp)
+        nu = solver.step_limits(state, phys, sp)[0]["viscous"]
+    rows.append([g_serial, g, nu_serial, nu])
+if comm.Get_rank() == 0:
+    print(json.dumps(rows))
+"""
+
+
+def test_time_step_maxima_over_the_slabs_are_the_serial_ones():
+    r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-c",
+                        MAXIMA_SCRIPT], capture_output=True, text=True, env=mpi_env(),
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    (on_g_s, on_g, on_nu_s, on_nu), (off_g_s, off_g, off_nu_s, off_nu) = json.loads(
+        r.stdout.splitlines()[-1])
+    # on the nodes the slab's node values are the serial ones: the maxima are exact
+    assert on_g == on_g_s and on_nu == on_nu_s
+    assert off_g == pytest.approx(off_g_s, rel=1e-12) and off_g != on_g
+    assert off_nu == pytest.approx(off_nu_s, rel=1e-12)
