@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import time
 
 import pytest
 
@@ -32,5 +33,12 @@ def test_allrun_refuses_a_case_the_runner_holds_and_the_runner_one_allrun_holds(
     finally:
         os.killpg(holder.pid, signal.SIGKILL)  # the shell and its sleep, which shares fd 9
         holder.wait()
-    with case_lock(case, log_fn=lambda s: None):  # free again once the shell is gone
-        pass
+    # free again once the group is gone (the sleep may outlive the shell by a moment)
+    for _ in range(100):
+        try:
+            with case_lock(case, log_fn=lambda s: None):
+                break
+        except LockError:
+            time.sleep(0.05)
+    else:
+        pytest.fail("the lock stayed held after its holder was killed")
