@@ -167,7 +167,7 @@ def _run(args: argparse.Namespace) -> int:
         rundir.check(args.out, resume=True, force=False)
         base = stored_run(args.out, case)["parameters"]
     cp, sp = _split(case, given, base)
-    with threads.use_threads(args.threads), slabs.session(case.physics(cp), sp):
+    with threads.use_threads(args.threads), slabs.session(case, cp, sp):
         s = run(case, cp, sp, args.out, resume=args.resume, progress=not args.quiet,
                 force=args.replace)
     pps = s["particle_steps_per_second"]
