@@ -219,7 +219,7 @@ def _plan(rows: dict) -> list[str]:
     and step of a run at the same order, times nodes and steps of the planned one (the
     acoustic step is h / c times a constant, so steps grow as n)."""
     out = ["## Planned runs (estimated from the measured rows; loaded machine, 1 thread)", "",
-           "| run | from row | (n / 64)^4 | estimate |",
+           "| run | from row | scale (nodes x steps) | estimate |",
            "|---|---|---|---|"]
     for fd in (2, 4, 6):
         lab = f"ac_300_fd{fd}_on"
