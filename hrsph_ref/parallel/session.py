@@ -88,6 +88,17 @@ class _Engine:
         return gradient_maxima(self.comm, make_slab(self.comm, phys, sp), phys, sp, self.part)
 
 
+@contextlib.contextmanager
+def _collective() -> Iterator[None]:
+    """Rank 0's part of a command every rank is in: a stop signal waits for its end, and is
+    raised then if the caller is interruptible (the run loop: it ends the run there)."""
+    was = process._state.deferred
+    with process.deferred():
+        yield
+    if not was:
+        process.raise_pending()
+
+
 def _hand_out(slab: Slab, x: np.ndarray, u: np.ndarray, m: np.ndarray, h: float,
               on_nodes: bool) -> list[tuple]:
     """Per rank: (indices, Particles) of the particles it owns (the owned nodes in C order
@@ -122,7 +133,7 @@ class Decomposed:
         """(||grad u||_inf, the largest nu_t) of ``state`` over every rank's slab."""
         slab = make_slab(self.comm, phys, sp)
         held = state is self.last
-        with process.deferred():
+        with _collective():
             _bcast(self.comm, "maxima", ((phys, sp), held))
             handed = None if held else self._hand_out(state, slab, phys.h)
             self.last = state  # the ranks hold it now
@@ -139,7 +150,7 @@ class Decomposed:
         strength = filter_strength(sp, phys, dt * (since + 1), filter_scale)
         held = state is self.last and since == 0
         arg = (phys, sp, state.t, dt, strain, since, strength)
-        with process.deferred():  # every rank is in the step: a signal waits for its end
+        with _collective():
             _bcast(comm, "step", (arg, held))
             handed = None if held else self._hand_out(state, slab, phys.h)
             part, strain, since = self.engine.step(arg, handed)
