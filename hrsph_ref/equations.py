@@ -15,7 +15,7 @@ from . import operators as op
 Array = NDArray[np.float64]
 MODELS = ("dns", "smagorinsky")
 # Lilly (1967) derived C_s ~ 0.17 for isotropic turbulence with a cut-off in the inertial
-# range; the literature range is 0.1-0.24 (SPEC B.1).
+# range; the literature range is 0.1-0.24.
 SMAGORINSKY_CS = 0.17
 
 
@@ -26,7 +26,7 @@ def check_model(model: str) -> str:
 
 
 def pressure(rho: Array, c: float, rho0: float = 1.0, p0: float | None = None) -> Array:
-    """Equation of state p = p0 + c^2 (rho - rho0); p0 = rho0 c^2 gives the SPEC's p = rho c^2.
+    """Equation of state p = p0 + c^2 (rho - rho0); p0 = rho0 c^2 gives p = rho c^2.
 
     Written as an offset so the background pressure cancels exactly in the gradient.
     """

@@ -1,4 +1,4 @@
-"""Conservative high-order filters of mesh fields (an option, not part of SPEC B.3).
+"""Conservative high-order filters of mesh fields (an option beside the plain scheme).
 
 Why: with the wide central pressure gradient, modes near the grid scale feel almost no
 restoring force, and within a step the particle-to-mesh derivative of the density and the

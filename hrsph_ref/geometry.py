@@ -1,4 +1,4 @@
-"""Solid geometry for Brinkman penalisation (SPEC C): STL surfaces, signed distances, masks.
+"""Solid geometry for Brinkman penalisation: STL surfaces, signed distances, masks.
 
 Conventions: the signed distance is negative inside the solid and positive in the fluid; the
 mask chi is 1 in the solid and 0 in the fluid. A 2-D case takes the section of an extruded

@@ -1,4 +1,4 @@
-"""Third-order Runge-Kutta time integrators (SPEC B.3 step 5).
+"""Third-order Runge-Kutta time integrators.
 
 The state is a list of arrays (particle positions and velocities); ``rhs(t, state)`` returns
 their time derivatives in the same layout. Both schemes here have the stability polynomial

@@ -1,4 +1,4 @@
-"""Particle-to-mesh, mesh-to-particle and remeshing on a periodic uniform mesh (SPEC B.2-B.3).
+"""Particle-to-mesh, mesh-to-particle and remeshing on a periodic uniform mesh.
 
 Conventions: positions ``x`` have shape (d, N) in physical units; mesh node ``(i, j, k)`` sits
 at ``(i h, j h, k h)``; the domain is periodic, so positions may lie outside [0, L) and node

@@ -1,4 +1,4 @@
-"""Interpolation kernels of hrSPH (SPEC B.2): M'4, Lambda_2, M'6 and the one-sided wall kernels.
+"""Interpolation kernels of hrSPH: M'4, Lambda_2, M'6 and the one-sided wall kernels.
 
 All kernels are written in units of the mesh spacing: s = |x| / h. Multi-dimensional kernels
 are tensor products of these one-dimensional ones.
@@ -36,8 +36,8 @@ def m6(s: ArrayLike) -> NDArray[np.float64]:
     """M'6, the six-node member of the remeshing kernels that M'4 belongs to (as used in
     remeshed vortex methods): support |s| < 3, interpolating (1 at 0, 0 at the other nodes),
     C^1, and it conserves the moments up to the fourth (tests/hrsph_ref/test_kernels.py
-    checks all three). Not in SPEC B.2: a remeshing option, whose transport error is of
-    higher order than M'4's."""
+    checks all three). An option for the remeshing beside the method's
+    M'4, whose transport error is of higher order than M'4's."""
     s = np.abs(np.asarray(s, dtype=float))
     inner = -(s - 1.0) * (25.0 * s**4 - 38.0 * s**3 - 3.0 * s**2 + 12.0 * s + 12.0) / 12.0
     middle = (s - 1.0) * (s - 2.0) * (25.0 * s**3 - 114.0 * s**2 + 153.0 * s - 48.0) / 24.0

@@ -174,7 +174,7 @@ class SolverParams:
     )
     kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2, m6")
     remesh_kernel: str = _opt(
-        "m4", "kernel of the remeshing: m4 (SPEC B.3), m6 (M'6: a higher-order transport; its "
+        "m4", "kernel of the remeshing: m4 (the method's), m6 (M'6: a higher-order transport; its "
         "3-D scatter costs 2.9 times M'4's)"
     )
     integrator: str = _opt("rk3", "time integrator: rk3 (Williamson low-storage), rk3-ssp")

@@ -1,4 +1,4 @@
-"""Brinkman penalisation in the hrSPH particle-mesh scheme (SPEC C).
+"""Brinkman penalisation in the hrSPH particle-mesh scheme.
 
     D rho / Dt = -[1 + (1/phi - 1) chi] rho div u
     rho Du/Dt  = -grad p + div tau + div tau_sgs + rho f - (chi / eta)(u - U_o)
@@ -257,7 +257,7 @@ def mesh_drag(u_mesh: Array, rho_mesh: Array, pen: Penalty, h: float) -> Array:
     """The drag integral of (chi / eta)(u - U_o) dV over the mesh (d,), the continuous
     definition (the split scheme's momentum removal, Penalty.drag, is what balances the
     body force exactly)."""
-    del rho_mesh  # the SPEC's penalty term per unit volume carries no density
+    del rho_mesh  # the penalty term per unit volume carries no density
     return ((pen.chi / pen.eta)[None] * (u_mesh - pen.u_o)).reshape(u_mesh.shape[0], -1).sum(
         axis=1) * h ** u_mesh.shape[0]
 

@@ -1,4 +1,4 @@
-"""The hrSPH step (SPEC B.3) and the step loop: time-step choice, stability checks,
+"""The hrSPH step and the step loop: time-step choice, stability checks,
 checkpoints, progress, and the run directory's files.
 
 One stage: particle to mesh (mass, impulse), mesh velocity, density and pressure, the mesh

@@ -44,7 +44,7 @@ def enstrophy_mean(u: Array, length: float) -> float:
 def energy_spectrum(u: Array, length: float) -> tuple[Array, Array]:
     """Shell spectrum E(k), k = 0, 1, ... in units of 2 pi / L, so that sum_k E(k) = <|u|^2/2>.
 
-    Shell k holds the modes with k - 1/2 <= |k| < k + 1/2; SPEC B.4.4's 4 pi k^2 <|u_hat|^2/2>
+    Shell k holds the modes with k - 1/2 <= |k| < k + 1/2; the 4 pi k^2 <|u_hat|^2/2>
     is this sum in the continuum limit.
     """
     g = _grid(u, length)
@@ -57,7 +57,7 @@ def energy_spectrum(u: Array, length: float) -> tuple[Array, Array]:
 
 
 def effective_viscosity_ratio(t: ArrayLike, e: ArrayLike, z: ArrayLike, mu: float) -> Array:
-    """mu_eff / mu = epsilon / (2 mu enstrophy), epsilon = -dE/dt (SPEC B.4.2), pointwise.
+    """mu_eff / mu = epsilon / (2 mu enstrophy), epsilon = -dE/dt, pointwise.
 
     For incompressible periodic flow epsilon = 2 mu enstrophy exactly: the ratio is 1 for an
     exact solver, above 1 where the scheme dissipates more than the resolved viscous term.

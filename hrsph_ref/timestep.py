@@ -1,4 +1,4 @@
-"""Time-step limits (SPEC B.3): Lagrangian CFL, acoustic and viscous.
+"""Time-step limits: Lagrangian CFL, acoustic and viscous.
 
 Each limit is dt <= C * (a scale). The safety factors C used by default are below the
 largest values for which the scheme is stable; those maxima are derived here and used to

@@ -17,7 +17,7 @@ from .taylor_green_3d import CASE as TAYLOR_GREEN_3D
 CASES: dict[str, Case] = {
     c.name: c for c in (TAYLOR_GREEN_2D, TAYLOR_GREEN_3D, DOUBLE_SHEAR_LAYER, ISOTROPIC)
 }
-# Brinkman-penalised cases (SPEC C)
+# Brinkman-penalised cases
 CASES.update({c.name: c for c in (POISEUILLE, CYLINDER, CAVITY, ACOUSTIC_SCATTERING, CUSTOM,
                                    PIPE)})
 

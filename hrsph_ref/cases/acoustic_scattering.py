@@ -1,4 +1,4 @@
-"""Acoustic pulse scattered by a rigid cylinder (SPEC C benchmark 4; Tam & Hardin, NASA
+"""Acoustic pulse scattered by a rigid cylinder (Tam & Hardin, NASA
 CP-3352, 1997, category 1 problem 2, as used by Liu & Vasilyev 2007).
 
 Sound speed 1, a penalised cylinder of radius 0.5 at the origin, initial

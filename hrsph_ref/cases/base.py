@@ -47,7 +47,7 @@ class Case:
     # above its running minimum, as a fraction. A larger rise is an instability that has not
     # (yet) produced a NaN or a negative density. None: no check.
     energy_rise_limit: float | None = None
-    # Brinkman penalisation (SPEC C): builds the solids' Penalty (hrsph_ref/penalisation.py)
+    # Brinkman penalisation: builds the solids' Penalty (hrsph_ref/penalisation.py)
     # for the physics; None: no solids, the plain step.
     penalty: Callable[[Any, Physics], Any] | None = None
     # The flow keeps the Taylor-Green mirror symmetry (u_i odd in x_i, even in the others):

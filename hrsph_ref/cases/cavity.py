@@ -1,4 +1,4 @@
-"""Lid-driven cavity with penalised walls (SPEC C benchmark 3).
+"""Lid-driven cavity with penalised walls.
 
 The unit cavity [0, 1]^2 (lid at y = 1 moving in +x at U = 1) sits in a periodic square of
 side 1 + 2 w, w = ``wall_cells`` h, h = 1 / n: three walls at rest and a lid, each a closed

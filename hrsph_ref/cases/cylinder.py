@@ -1,4 +1,4 @@
-"""Flow past a cylinder in a periodic square (SPEC C benchmark 2; Morris et al. 1997).
+"""Flow past a cylinder in a periodic square (Morris et al. 1997).
 
 Periodic unit square (L = 1), a penalised cylinder of radius L/5 at the centre (an extruded
 256-gon STL generated here), a body force G along x on the fluid (1 - chi). G is set so that

@@ -1,4 +1,4 @@
-"""Thin double shear layer (Brown & Minion 1995) on the periodic unit square (SPEC B.4.2).
+"""Thin double shear layer (Brown & Minion 1995) on the periodic unit square.
 
 u = tanh(a min(y - 1/4, 3/4 - y)), v = delta sin(2 pi (x + 1/4)), a = 80 (the thesis; Brown &
 Minion's thin layer is a = 100), delta = 0.05; uniform initial density and pressure.
@@ -24,7 +24,7 @@ from .base import Case, Snapshot
 
 Array = np.ndarray
 CORE_EVERY = 0.02  # the braid criterion is evaluated every this much simulated time
-T_MU = 1.0  # SPEC B.4.2: the effective viscosity is compared at t = 1
+T_MU = 1.0  # the effective viscosity is compared at t = 1
 _LAST_BUCKET: dict[int, int] = {}
 
 

@@ -1,4 +1,4 @@
-"""Decaying isotropic turbulence on the periodic cube [0, 2 pi]^3 (SPEC B.4.4).
+"""Decaying isotropic turbulence on the periodic cube [0, 2 pi]^3.
 
 The thesis started from a filtered, down-sampled snapshot of the JHU forced isotropic
 turbulence database, which is not reachable here; this case starts instead from a random

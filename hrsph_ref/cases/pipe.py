@@ -1,4 +1,4 @@
-"""Hagen-Poiseuille flow in a penalised pipe: the 3-D penalised case (SPEC C in 3-D).
+"""Hagen-Poiseuille flow in a penalised pipe: the 3-D penalised case.
 
 Periodic unit cube, a pipe of radius R = 0.35 along z through its centre (axis x = y = 0.5):
 the solid is everything outside the pipe, from the STL of a closed circular cylinder (generated

@@ -1,7 +1,7 @@
-"""Poiseuille flow through a penalised wall (SPEC C benchmark 1).
+"""Poiseuille flow through a penalised wall.
 
 Periodic unit square (the core's square mesh; the flow is homogeneous in x, so the x length
-does not matter: the SPEC's L x L/2 becomes L x L), a penalised wall of thickness L/5 across
+does not matter: the literature's L x L/2 becomes L x L), a penalised wall of thickness L/5 across
 the middle (y in [0.4, 0.6]), so one channel of height H = 0.8 between y = 0.6 and 1.4 that
 crosses the periodic edge ("seen twice"). A body force G along x acts on the fluid (1 - chi);
 G = 8 nu U / H^2 gives the centreline speed U = 1, Re = U L / nu, Ma = U / c.

@@ -1,8 +1,9 @@
-"""2-D Taylor-Green vortex on the periodic unit square (SPEC B.4.1).
+"""2-D Taylor-Green vortex on the periodic unit square.
 
 u = -U e^{bt} cos(2 pi x) sin(2 pi y), v = U e^{bt} sin(2 pi x) cos(2 pi y), b = -8 pi^2 / Re,
-p = p0 - (U^2 / 4) e^{2bt} [cos(4 pi x) + cos(4 pi y)] (the SPEC's correction of the source's
-e^{bt}). Error L_inf(t) = |u_max(t) - U e^{bt}| / (U e^{bt}).
+p = p0 - (U^2 / 4) e^{2bt} [cos(4 pi x) + cos(4 pi y)] (the exact
+incompressible pressure; the source wrote e^{bt}).
+Error L_inf(t) = |u_max(t) - U e^{bt}| / (U e^{bt}).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""3-D Taylor-Green vortex on the periodic cube [0, 2 pi]^3 (SPEC B.4.3).
+"""3-D Taylor-Green vortex on the periodic cube [0, 2 pi]^3.
 
 u = U sin x cos y cos z, v = -U cos x sin y cos z, w = 0,
 p = p0 + (rho0 U^2 / 16)(cos 2x + cos 2y)(cos 2z + 2); Re = U L / nu with L = 1.
