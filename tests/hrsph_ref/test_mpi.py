@@ -223,3 +223,44 @@ def test_time_step_maxima_over_the_slabs_are_the_serial_ones():
     assert on_g == on_g_s and on_nu == on_nu_s
     assert off_g == pytest.approx(off_g_s, rel=1e-12) and off_g != on_g
     assert off_nu == pytest.approx(off_nu_s, rel=1e-12)
+
+
+def test_sigterm_to_rank_0_ends_interrupted_and_resumes_on_three_ranks(tmp_path):
+    import re
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    name = TG2D[0]
+    cmd = [MPIRUN, "-np", "2", "--oversubscribe", sys.executable, "-m", "hrsph_ref", "run",
+           name, "--n", "32", "--t-end", "1", "--quiet", "--threads", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=mpi_env())
+    try:
+        # rank 0 holds the run directory's lock; its summary names it while it runs
+        deadline = time.monotonic() + 300
+        pid = None
+        while pid is None and time.monotonic() < deadline:
+            time.sleep(1.0)
+            path = out / "summary.json"
+            if path.exists() and (out / "checkpoint.npz").exists():
+                with open(path) as f:
+                    m = re.search(r"\(process (\d+)\)", f.read())
+                pid = int(m.group(1)) if m else None
+        assert pid is not None, "the run did not start"
+        time.sleep(5.0)  # some steps
+        os.kill(pid, signal.SIGTERM)
+        proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
+    assert 0 < s["steps"] and s["t"] < 1.0
+    t_end = s["t"] + 0.0125  # five more steps
+    r = mpirun(3, (name, {"n": 32, "t_end": t_end}, {}), out, "--resume")
+    assert r.returncode == 0, r.stderr
+    serial_out = tmp_path / "serial"
+    case = get_case(name)
+    solver.run(case, case.params(n=32, t_end=t_end), SolverParams(), serial_out, progress=False)
+    assert_same_run(serial_out, out)
