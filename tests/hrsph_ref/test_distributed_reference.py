@@ -7,7 +7,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -120,12 +119,18 @@ def test_pencils_on_one_rank_are_numpys_transforms():
     assert np.abs(p.fft.backward(fh, p.bw) - f).max() < 1e-13
 
 
+def _parent(pid: int) -> int | None:
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 @pytest.mark.slow
-def test_sigterm_under_mpirun_stops_with_a_checkpoint_that_resumes_on_other_rank_counts(
+def test_sigterm_to_the_ranks_stops_with_a_checkpoint_that_resumes_on_other_rank_counts(
         tmp_path):
-    # Stopped by SIGTERM to mpirun on 2 ranks (rank 0 writes checkpoint and summary; Open MPI
-    # waits odls_base_sigkill_timeout before killing), resumed on 3 ranks: the serial
-    # straight run's history.
+    # A 2-rank run stopped by SIGTERM to its ranks (rank 0 writes checkpoint and summary, the
+    # others wait for it), resumed on 3 ranks: the serial straight run's history.
     import signal
     import time
 
@@ -135,17 +140,22 @@ def test_sigterm_under_mpirun_stops_with_a_checkpoint_that_resumes_on_other_rank
     cmd = [MPIRUN, "-np", "2", "--oversubscribe", sys.executable, "-m", "hrsph_ref",
            "reference", "taylor-green-3d", *args, "--threads", "1", "--out", str(out)]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
-    seen, deadline = "", time.monotonic() + 600
-    # the progress bar on rank 0's stderr: a tenth of the run done
-    while max(map(int, re.findall(r"(\d+)%", seen)), default=0) < 10:
-        chunk = os.read(p.stderr.fileno(), 256).decode(errors="replace")
-        assert chunk and time.monotonic() < deadline, seen[-2000:]
-        seen += chunk
-    p.send_signal(signal.SIGTERM)
+    deadline = time.monotonic() + 600
+    # rank 0 marks the run from its start, its handlers set: a signal from then on is the
+    # run's (kept through the set-up, raised in the step loop, at its first step at the latest)
+    while not (out / "summary.json").exists():
+        assert p.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    # SIGTERM to every rank, as Slurm's scancel sends it to every process of the job
+    ranks = [int(d.name) for d in Path("/proc").iterdir() if d.name.isdigit()
+             and _parent(int(d.name)) == p.pid]
+    assert len(ranks) == 2
+    for pid in ranks:
+        os.kill(pid, signal.SIGTERM)
     p.communicate(timeout=600)
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
-    assert 0 < s["steps"] < 100
+    assert s["steps"] < 100
     r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-m",
                         "hrsph_ref", "reference", "taylor-green-3d", *args, "--quiet",
                         "--threads", "1", "--resume", "--out", str(out)],
