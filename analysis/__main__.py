@@ -26,10 +26,14 @@ class _Interrupted(KeyboardInterrupt):
         self.signum = signum
 
 
+_RECEIVED: list[int] = []
+
+
 def _raise(signum: int, _frame) -> None:
     # Only the first signal interrupts: a second one must not cut the clean-up short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _RECEIVED.append(signum)
     raise _Interrupted(signum)
 
 
@@ -79,6 +83,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="replace an existing convergence directory (its own only)")
     a = p.parse_args(argv)
     old = {s: signal.getsignal(s) for s in INTERRUPTED}
+    _RECEIVED.clear()
     try:
         for s in INTERRUPTED:
             signal.signal(s, _raise)
@@ -89,11 +94,16 @@ def main(argv: list[str] | None = None) -> int:
     except (ReportError, MissingData, ConvergenceError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt as exc:
+    except (KeyboardInterrupt, Exception) as exc:
+        # An interrupt raised inside a lazy import reaches here as that module's ImportError
+        # (VTK's loader wraps it): after a signal, any exception is the interrupt.
+        if not isinstance(exc, KeyboardInterrupt) and not _RECEIVED:
+            raise
         for s in INTERRUPTED:  # a later signal must not turn the exit into a traceback
             signal.signal(s, signal.SIG_IGN)
-        signum = getattr(exc, "signum", signal.SIGINT)
+        signum = getattr(exc, "signum", _RECEIVED[0] if _RECEIVED else signal.SIGINT)
         print(f"interrupted: nothing written to {a.out}", file=sys.stderr)
+        old = {}  # signals stay ignored until the process exits
         return INTERRUPTED[signum]
     finally:
         for s, h in old.items():

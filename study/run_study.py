@@ -297,6 +297,7 @@ def main(argv: list[str] | None = None) -> int:
             else ""
         print(f"interrupted by {signal.Signals(signum).name}{where}; results published so "
               "far are kept (make study-resume continues)", file=sys.stderr, flush=True)
+        old = {}  # signals stay ignored until the process exits: a late one must not kill it
         return INTERRUPTED[signum]
     except (outdirs.OutDirError, LockError, RecordError, InitError, SpecError,
             FileNotFoundError) as exc:
