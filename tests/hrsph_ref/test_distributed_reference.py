@@ -105,18 +105,30 @@ def test_mpirun_refuses_bad_input_on_every_rank(tmp_path):
     assert not (tmp_path / "bad").exists()
 
 
+PENCILS_ON_ONE_RANK = """
+import numpy as np
+from mpi4py import MPI
+from hrsph_ref.reference.distributed import PeriodicPencils
+p = PeriodicPencils(MPI.COMM_SELF, 3, 16, 1.0, 0.1)
+f = np.random.default_rng(1).standard_normal((16, 16, 16))
+fh = p.fft.forward(f, p.fw)
+print(p.fft.transposed_bytes(), np.abs(fh - np.fft.rfftn(f)).max() / np.abs(fh).max(),
+      np.abs(p.fft.backward(fh, p.bw) - f).max())
+"""
+
+
 def test_pencils_on_one_rank_are_numpys_transforms():
-    # on one rank nothing is sent, and the pencil FFT is numpy's rfftn / irfftn
-    from mpi4py import MPI
+    # On one rank nothing is sent, and the pencil FFT is numpy's rfftn / irfftn. In a process
+    # of its own: MPI initialised in the test process would leave Open MPI's singleton
+    # environment to every mpirun the later tests start (they then exit 1 with no output).
+    import subprocess
+    import sys
 
-    from hrsph_ref.reference.distributed import PeriodicPencils
-
-    p = PeriodicPencils(MPI.COMM_SELF, 3, 16, 1.0, 0.1)
-    assert p.fft.transposed_bytes() == 0
-    f = np.random.default_rng(1).standard_normal((16, 16, 16))
-    fh = p.fft.forward(f, p.fw)
-    assert np.abs(fh - np.fft.rfftn(f)).max() < 1e-12 * np.abs(fh).max()
-    assert np.abs(p.fft.backward(fh, p.bw) - f).max() < 1e-13
+    r = subprocess.run([sys.executable, "-c", PENCILS_ON_ONE_RANK], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    sent, fwd, back = r.stdout.split()
+    assert int(sent) == 0 and float(fwd) < 1e-12 and float(back) < 1e-13
 
 
 def _parent(pid: int) -> int | None:
