@@ -11,8 +11,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 # Pages that other parts of the project write; the README and docs link them before they exist.
-PLANNED = {"reliability.md", "convergence.md", "les-models.md", "measures.md", "mesh.md",
-           "hrsph-accuracy.md"}
 
 
 def _make_results():
@@ -51,7 +49,7 @@ def test_a_table_number_is_the_json_value():
 def test_docs_hold_no_history(page):
     text = page.read_text()
     assert not re.search(r"ession[s]? [0-9]", text, re.IGNORECASE), page
-    assert "SPEC" not in text, page
+    assert not re.search(r"\bS[P]EC\b", text), page  # a specification's section named
     for phrase in ("since fixed", "the next issue", "was not converged then"):
         assert phrase not in text, (page, phrase)
 
@@ -62,7 +60,7 @@ def test_relative_links_exist(page):
         if re.match(r"[a-z]+://", target):
             continue
         path = (page.parent / target).resolve()
-        assert path.exists() or path.name in PLANNED, (page.name, target)
+        assert path.exists(), (page.name, target)
 
 
 def _slug(heading: str) -> str:
