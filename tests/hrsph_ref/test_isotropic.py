@@ -89,7 +89,7 @@ def test_underresolved_truncated_run_piles_up_energy(tmp_path):
 
 
 def test_underresolved_hrsph_run_is_stopped_as_a_blow_up(tmp_path):
-    # 16^3 at Re = 1e5 with the SPEC's plain remeshing (no filter): kinetic energy grows in a
+    # 16^3 at Re = 1e5 with the plain remeshing (no filter): kinetic energy grows in a
     # flow without a source; the solver stops the run and says why.
     sp = SolverParams(filter=0.0)
     s = solver.run(CASE, CASE.params(n=16, re=1e5, k0=2.0, t_end=3.0), sp, tmp_path / "bad",

@@ -22,7 +22,7 @@ def _run(out, filter_strength):
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    """SPEC B.3 exactly: no filter."""
+    """The plain scheme exactly: no filter."""
     return _run(tmp_path_factory.mktemp("tg3d"), 0.0)
 
 
