@@ -272,19 +272,26 @@ def is_decomposed_only(case: Path) -> bool:
     return (case / "processor0").is_dir() and not serial
 
 
+def foam_reader(case: Path):
+    """pyvista's OpenFOAM reader of a case (its case.foam made if missing), reading the
+    processor directories of a case that was never reconstructed."""
+    import pyvista as pv
+
+    foam = Path(case) / "case.foam"
+    if not foam.exists():
+        foam.write_text("")
+    reader = pv.POpenFOAMReader(str(foam))
+    if is_decomposed_only(Path(case)):
+        reader.case_type = "decomposed"
+    return reader
+
+
 def read_full_field(case: Path, time: float | None = None, fields: tuple[str, ...] = ("U",)):
     """The internal mesh with cell and point data at a time (latest by default).
 
     Works on reconstructed cases and on decomposed ones (processor*/)."""
-    import pyvista as pv
-
     case = Path(case)
-    foam = case / "case.foam"
-    if not foam.exists():
-        foam.write_text("")
-    reader = pv.POpenFOAMReader(str(foam))
-    if is_decomposed_only(case):
-        reader.case_type = "decomposed"
+    reader = foam_reader(case)
     times = [t for t in reader.time_values if t > 0]
     if not times:
         raise MissingData(f"{case}: no written time directory (run longer than one write "

@@ -75,16 +75,9 @@ def read_wall_stats(case, V_b: float = 1.0, prefer_mean: bool = True) -> WallSta
     """The statistics of the latest written time (reconstructed or decomposed case): of the
     time means where it holds them (unless not ``prefer_mean``), else of the instantaneous
     yPlus and wallShearStress; MissingData naming the fields when it holds neither."""
-    import pyvista as pv
+    from .readers import MissingData, foam_reader
 
-    from .readers import MissingData, is_decomposed_only
-
-    foam = case / "case.foam"
-    if not foam.exists():
-        foam.write_text("")
-    reader = pv.POpenFOAMReader(str(foam))
-    if is_decomposed_only(case):
-        reader.case_type = "decomposed"
+    reader = foam_reader(case)
     t = max(reader.time_values)
     reader.set_active_time_value(t)
     names = set(reader.cell_array_names)
