@@ -153,7 +153,11 @@ slab = session.make_slab(comm, phys, sp)
 x, u, m = case.initial(case.params(n=16), phys)
 part = session._hand_out(slab, x, u, m, phys.h, True)[slab.rank][1]
 step.advance(comm, slab, phys, sp, part, 0.0, 0.01, 0.0, 0, 0.0)
-print(json.dumps({"rank": slab.rank, "sent": comm.sent, "model": slab.step_halo_bytes()}))
+# one line from rank 0: lines printed by several ranks can interleave on mpirun's stdout
+rows = MPI.COMM_WORLD.gather({"rank": slab.rank, "sent": comm.sent,
+                              "model": slab.step_halo_bytes()})
+if slab.rank == 0:
+    print(json.dumps(rows))
 """
 
 
@@ -162,7 +166,7 @@ def test_halo_volume_per_step_is_the_model(tmp_path):
                         COUNT_SCRIPT], capture_output=True, text=True, env=mpi_env(),
                        timeout=600)
     assert r.returncode == 0, r.stderr
-    rows = [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
+    rows = json.loads(next(line for line in r.stdout.splitlines() if line.startswith("[")))
     assert sorted(row["rank"] for row in rows) == [0, 1, 2]
     # 16^3 on 3 ranks, M'4 at order 2: 5 ghost planes of 16 x 16 nodes, 4 fields, 7 exchanges
     for row in rows:
