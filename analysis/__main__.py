@@ -12,29 +12,14 @@ import sys
 import time
 from pathlib import Path
 
+from outdirs import interrupts
+
 from .convergence import ConvergenceError
 from .readers import MissingData
 from .report import ReportError, write_report
 
 # Exit codes of an interrupted command, as a shell reports a process killed by the signal.
 INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
-
-
-class _Interrupted(KeyboardInterrupt):
-    def __init__(self, signum: int):
-        super().__init__(f"signal {signum}")
-        self.signum = signum
-
-
-_RECEIVED: list[int] = []
-
-
-def _raise(signum: int, _frame) -> None:
-    # Only the first signal interrupts: a second one must not cut the clean-up short.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    _RECEIVED.append(signum)
-    raise _Interrupted(signum)
 
 
 def _report(a: argparse.Namespace) -> int:
@@ -82,32 +67,21 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("--force", action="store_true",
                    help="replace an existing convergence directory (its own only)")
     a = p.parse_args(argv)
-    old = {s: signal.getsignal(s) for s in INTERRUPTED}
-    _RECEIVED.clear()
-    try:
-        for s in INTERRUPTED:
-            signal.signal(s, _raise)
-    except ValueError:  # not the main thread (a test's worker): the defaults stay
-        old = {}
-    try:
-        return _report(a) if a.cmd == "report" else _convergence(a)
-    except (ReportError, MissingData, ConvergenceError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, Exception) as exc:
-        # An interrupt raised inside a lazy import reaches here as that module's ImportError
-        # (VTK's loader wraps it): after a signal, any exception is the interrupt.
-        if not isinstance(exc, KeyboardInterrupt) and not _RECEIVED:
-            raise
-        for s in INTERRUPTED:  # a later signal must not turn the exit into a traceback
-            signal.signal(s, signal.SIG_IGN)
-        signum = getattr(exc, "signum", _RECEIVED[0] if _RECEIVED else signal.SIGINT)
-        print(f"interrupted: nothing written to {a.out}", file=sys.stderr)
-        old = {}  # signals stay ignored until the process exits
-        return INTERRUPTED[signum]
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
+    # The readers defer a signal that lands inside VTK (outdirs.interrupts): it is raised
+    # when VTK has returned, so the command exits 130/143, not with a crash.
+    with interrupts.handling():
+        try:
+            return _report(a) if a.cmd == "report" else _convergence(a)
+        except (ReportError, MissingData, ConvergenceError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, Exception) as exc:
+            # An interrupt raised inside a lazy import reaches here as that module's
+            # ImportError: after a signal, any exception is the interrupt.
+            if not isinstance(exc, KeyboardInterrupt) and interrupts.stop_signal() is None:
+                raise
+            print(f"interrupted: nothing written to {a.out}", file=sys.stderr)
+            return INTERRUPTED[interrupts.signal_of(exc)]
 
 
 if __name__ == "__main__":

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from outdirs.interrupts import deferred
+
 from .readers import MissingData, Plane, merge_duplicate_faces
 
 SERIES_PLANES = ("z1", "z3")
@@ -26,7 +28,8 @@ class PlaneSeries:
 
 
 def read_plane_series(case: Path, name: str) -> PlaneSeries:
-    import pyvista as pv
+    with deferred():
+        import pyvista as pv
 
     folder = Path(case) / "postProcessing/planeSeries"
     times = []
@@ -42,7 +45,8 @@ def read_plane_series(case: Path, name: str) -> PlaneSeries:
     xyz = area = None
     us = []
     for _, d in times:
-        mesh = pv.read(d / f"{name}.vtp")
+        with deferred():
+            mesh = pv.read(d / f"{name}.vtp")
         sized = mesh.compute_cell_sizes(length=False, area=True, volume=False)
         p = merge_duplicate_faces(Plane(np.asarray(mesh.cell_centers().points, dtype=float),
                                         np.asarray(sized.cell_data["Area"], dtype=float),

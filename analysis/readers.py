@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from outdirs.interrupts import deferred
+
 N_COMPONENTS = {3: "vector", 1: "scalar", 6: "symmTensor", 9: "tensor"}
 
 
@@ -132,7 +134,8 @@ def latest_sample_time(case: Path, kind: str = "planes", need: str | None = None
 def _read_vtp(path: Path):
     """A plane sample as pyvista PolyData; DamagedData for a file that does not end its XML
     (written part-way) or that VTK reads as empty."""
-    import pyvista as pv
+    with deferred():
+        import pyvista as pv
 
     with path.open("rb") as fh:
         fh.seek(max(0, path.stat().st_size - 64))
@@ -140,7 +143,8 @@ def _read_vtp(path: Path):
     if not tail.rstrip().endswith(b"</VTKFile>"):
         raise damaged(path, "the XML does not end with </VTKFile>")
     try:
-        mesh = pv.read(path)
+        with deferred():
+            mesh = pv.read(path)
     except (OSError, ValueError, RuntimeError) as exc:
         raise damaged(path, exc) from None
     if mesh.n_cells == 0:
@@ -275,7 +279,8 @@ def is_decomposed_only(case: Path) -> bool:
 def foam_reader(case: Path):
     """pyvista's OpenFOAM reader of a case (its case.foam made if missing), reading the
     processor directories of a case that was never reconstructed."""
-    import pyvista as pv
+    with deferred():
+        import pyvista as pv
 
     foam = Path(case) / "case.foam"
     if not foam.exists():
@@ -302,5 +307,6 @@ def read_full_field(case: Path, time: float | None = None, fields: tuple[str, ..
         if f in reader.cell_array_names:
             reader.enable_cell_array(f)
     reader.cell_to_point_creation = True
-    mesh = reader.read()["internalMesh"]
+    with deferred():
+        mesh = reader.read()["internalMesh"]
     return mesh, reader.active_time_value

@@ -21,6 +21,8 @@ from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 from scipy.interpolate import RegularGridInterpolator
 
+from outdirs.interrupts import deferred
+
 SEED_RADII = (0.2, 0.4, 0.6, 0.8)
 
 
@@ -72,14 +74,16 @@ def trace(mesh, radii: ArrayLike, z_start: float, z_end: float, field: str = "UM
           step: float = 0.02) -> list[np.ndarray]:
     """The streamlines (points in order) from the seeds (r, 0, z_start), traced forward
     through the point field ``field`` of a pyvista grid with VTK's RK45 tracer."""
-    import pyvista as pv
+    with deferred():
+        import pyvista as pv
 
     seeds = pv.PolyData(np.array([[r, 0.0, z_start] for r in radii], dtype=float))
-    lines = mesh.streamlines_from_source(
-        seeds, vectors=field, integrator_type=45, integration_direction="forward",
-        initial_step_length=step, min_step_length=step / 20, max_step_length=step * 5,
-        step_unit="l", max_steps=200000, max_length=100.0 * (z_end - z_start),
-        terminal_speed=1e-8, compute_vorticity=False)
+    with deferred():
+        lines = mesh.streamlines_from_source(
+            seeds, vectors=field, integrator_type=45, integration_direction="forward",
+            initial_step_length=step, min_step_length=step / 20, max_step_length=step * 5,
+            step_unit="l", max_steps=200000, max_length=100.0 * (z_end - z_start),
+            terminal_speed=1e-8, compute_vorticity=False)
     out: list[np.ndarray] = [np.empty((0, 3)) for _ in radii]
     if lines.n_cells == 0:
         return out

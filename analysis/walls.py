@@ -16,6 +16,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from outdirs.interrupts import deferred
+
 YPLUS_THRESHOLDS = (1.0, 5.0, 30.0)
 WALL_PATCHES = ("piston", "portWalls", "liner", "head", "exhaustPipe")
 
@@ -100,7 +102,8 @@ def read_wall_stats(case, V_b: float = 1.0, prefer_mean: bool = True) -> WallSta
         elif p != "internalMesh":
             reader.disable_patch_array(p)
     reader.disable_patch_array("internalMesh")
-    data = reader.read()["boundary"]
+    with deferred():
+        data = reader.read()["boundary"]
     missing = {n: "not written" for n in means if n not in names}
     out, cat = [], {"a": [], "y": [], "t": []}
     faces: dict[str, tuple[np.ndarray, np.ndarray]] = {}

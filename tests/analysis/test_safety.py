@@ -174,10 +174,10 @@ def test_a_damaged_mean_field_with_the_full_field_figures(base, tmp_path):
     assert str(_mean_field(c)) in s["notes"]["face_layers"]
 
 
-@pytest.mark.xfail(strict=False, reason="a SIGTERM that lands while VTK reads a field can end "
-                   "the process with SIGSEGV (exit -11) instead of the interrupt: the handler "
-                   "must defer it to a safe point between measures (known defect)")
-def test_an_interrupted_report_leaves_nothing_and_exits_143(base, tmp_path):
+# The later signals land while VTK reads the full field (readers defer them, see
+# outdirs.interrupts: raised inside VTK's callbacks they crashed the report with SIGSEGV).
+@pytest.mark.parametrize("delay", [0.0, 1.0, 2.5])
+def test_an_interrupted_report_leaves_nothing_and_exits_143(base, tmp_path, delay):
     import signal
     import subprocess
     import sys
@@ -192,6 +192,8 @@ def test_an_interrupted_report_leaves_nothing_and_exits_143(base, tmp_path):
     while not any(p.name.startswith(".report.new-") for p in tmp_path.iterdir()):
         assert proc.poll() is None and time.monotonic() - t0 < 300
         time.sleep(0.05)
+    time.sleep(delay)
+    assert proc.poll() is None, "the report ended before the signal: no interrupt tested"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143, err
