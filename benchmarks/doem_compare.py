@@ -40,6 +40,8 @@ CASES = ROOT / "runs" / "doem"
 RESULTS = ROOT / "benchmarks" / "results" / "doem_compare"
 SOURCE = ROOT / "runs" / "dev" / "coarse100"
 ADAPT_T, AVERAGE_T = 1.0, 3.0
+# MPI ranks of a run: 1 runs at full speed on a shared machine, where 2 ranks wait on each other.
+NP = 2
 WRITE_T = 0.25  # plane samples every 0.25 T, as the study's coarse runs
 # Cost of one run, measured: the study's coarse open100 DOEMvw run from T = 21 to 25 on 2 ranks
 # (study/runs/coarse/open100_DOEM/run.json: 10016 steps, 1385 s wall on an otherwise idle
@@ -102,7 +104,7 @@ def create(v: Variant, source: Path, mesh: str) -> Path:
         return case
     T0 = source_T(source)
     cmd = [PY, "-m", "foamcases", "new", str(case), "--opening", "1", "--model", v.model,
-           "--mesh", mesh, "--np", "2", "--t1", f"{T0 + ADAPT_T:.10g}",
+           "--mesh", mesh, "--np", str(NP), "--t1", f"{T0 + ADAPT_T:.10g}",
            "--t2", f"{T0 + ADAPT_T + AVERAGE_T:.10g}", "--write-interval", f"{WRITE_T:g}",
            "--map-from", str(source)]
     subprocess.run(cmd, cwd=ROOT, check=True)
@@ -341,13 +343,14 @@ def cmd_analyse(a: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    global CASES, RESULTS, ADAPT_T, AVERAGE_T, WRITE_T
+    global CASES, RESULTS, ADAPT_T, AVERAGE_T, WRITE_T, NP
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--source", type=Path, default=SOURCE, help="developed case to map from")
     p.add_argument("--mesh", default="coarse")
     p.add_argument("--adapt", type=float, default=ADAPT_T, help="T to adapt (default 1)")
     p.add_argument("--average", type=float, default=AVERAGE_T, help="T averaged (default 3)")
     p.add_argument("--write", type=float, default=WRITE_T, help="write interval in T")
+    p.add_argument("--np", type=int, default=NP, help="MPI ranks of each run (default 2)")
     p.add_argument("--cases", type=Path, default=CASES, help="where the cases are")
     p.add_argument("--results", type=Path, default=RESULTS, help="where the results go")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -364,6 +367,9 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     CASES, RESULTS = a.cases.resolve(), a.results.resolve()
     ADAPT_T, AVERAGE_T, WRITE_T = a.adapt, a.average, a.write
+    if a.np < 1:
+        p.error(f"--np {a.np}: must be at least 1")
+    NP = a.np
     unknown = [n for n in getattr(a, "names", []) if n not in VARIANTS]
     if unknown:
         p.error(f"unknown run {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
