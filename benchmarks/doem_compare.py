@@ -334,9 +334,14 @@ def cmd_analyse(a: argparse.Namespace) -> int:
     write_readme(out, eff)
     figure(out)
     print((RESULTS / "README.md").read_text())
+    if RESULTS == ROOT / "benchmarks" / "results" / "doem_compare":  # the committed results
+        import runpy
+
+        runpy.run_path(str(ROOT / "docs" / "make_results.py"),
+                       run_name="make_results")["main"]([])  # docs/les-models.md's tables
     if a.commit:
         rel = str(RESULTS.relative_to(ROOT))  # the results folder only, never a case
-        subprocess.run(["git", "add", rel], cwd=ROOT, check=True)
+        subprocess.run(["git", "add", rel, "docs/les-models.md"], cwd=ROOT, check=True)
         subprocess.run(["git", "commit", "-m", f"DOEM comparison results: {', '.join(out)}",
                         "--", rel], cwd=ROOT, check=True)
     return 0

@@ -28,7 +28,9 @@ from typing import Any
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 RESULTS = ROOT / "benchmarks" / "results"
-PAGES = ("results-hrsph.md", "cost.md")
+PAGES = ("results-hrsph.md", "cost.md", "les-models.md")
+# Pages whose placeholders are whole tables or short numbers: their prose is kept as written.
+KEEP_LINES = ("les-models.md",)
 PLACEHOLDER = re.compile(r"@\{([^{}]+?)\}")
 
 
@@ -105,6 +107,9 @@ class Results:
         self.fd4 = _md_table("hrsph_tg3d_fd4_probe.md")
         self.cost_rows = _csv("foamcases_cost.csv")
         self.report_speed = _md_table("analysis_report_speed.md")
+        self.doem = _json("doem_coefficients.json")
+        engine = RESULTS / "doem_compare" / "summary.json"
+        self.doem_engine = json.loads(engine.read_text()) if engine.exists() else None
 
     # -- look-ups used by the templates -------------------------------------------------------
     def tg3d(self, label: str) -> Row:
@@ -147,6 +152,7 @@ class Results:
         return {"tg3d": self.tg3d, "dsl": self.dsl, "iso": self.iso, "pen": self.pen,
                 "conv": self.conv, "rey": self.rey, "pysph": self.pysph, "thr": self.thr,
                 "rss": self.rss, "mem": self.mem, "fd4": self.fd4_row, "cost": self.cost,
+                "doem": self.doem,
                 "speed": self.report_speed[0], "ISO_FAILED": ISO_FAILED, "table": self.table,
                 "order": order,
                 "log2": math.log2, "sqrt": math.sqrt, "abs": abs, "max": max, "min": min,
@@ -510,12 +516,61 @@ def _malloc(r: Results) -> str:
                     "lrrrr")
 
 
+def _doem_coefficients(r: Results) -> str:
+    rows = []
+    for d in r.doem["runs"]:
+        rows.append([
+            d["run"], fmt(d["Ck_first"]), fmt(d["Ck_last"]),
+            f"{fmt(d['Ck_min'])} .. {fmt(d['Ck_max'])}", str(d["Ck_turns_positive_at_step"] or "-"),
+            fmt(d["Ce_first"]), fmt(d["Ce_last"]), f"{fmt(d['Ce_min'])} .. {fmt(d['Ce_max'])}",
+            f"{100 * d['cells_m_positive']:.0f} %", f"{100 * d['cells_e_opposite_to_ck']:.0f} %",
+            f"{d['Ck_rel_diff']:.1e}, {d['Ce_rel_diff']:.1e}", f"{1e3 * d['s_per_step']:.1f}"])
+    return md_table(["run", "Ck step 1", "Ck step 60", "Ck range", "Ck turns positive at step",
+                     "Ce step 1", "Ce step 60", "Ce range", "cells m > 0", "cells e/ck < 0",
+                     "written vs Python (Ck, Ce)", "ms/step"], rows)
+
+
+def _doem_engine(r: Results) -> str:
+    e = r.doem_engine
+    if e is None:
+        return ("No comparison run has finished: `python benchmarks/doem_compare.py analyse` "
+                "writes its results to benchmarks/results/doem_compare/, and this table is "
+                "built from them.")
+    runs = e["runs"]
+    first = next(iter(runs.values()))["setup"]
+    head = ["run", *[f"S z{i}" for i in range(1, 7)], "mean k", "Ck (mean ± std)",
+            "Ce (mean ± std)", "Ck < 0", "Ce < 0"]
+    rows = []
+    for name, d in runs.items():
+        S, sem = d["swirl_number"], d["swirl_number_sem"]
+        k = d["mean"].get("kMean")
+        rows.append([name, *[f"{S[i]:.3f} ± {sem[i]:.3f}" if sem[i] == sem[i] else f"{S[i]:.3f}"
+                             for i in range(1, 7)],
+                     fmt(k), f"{fmt(d['Ck_mean'])} ± {fmt(d['Ck_std'])}",
+                     f"{fmt(d['Ce_mean'])} ± {fmt(d['Ce_std'])}",
+                     f"{100 * d['Ck_negative_fraction']:.0f} %",
+                     f"{100 * d['Ce_negative_fraction']:.0f} %"])
+    text = (f"Mapped from `{first['source']}` at T = {first['source_T']:.4g}, averaged over "
+            f"T = {first['T_1']:.4g}..{first['T_2']:.4g}, {first['np']} rank(s); S with its "
+            "standard error over the averaging window; Ck and Ce over the steps of the window, "
+            "with the fraction of steps where each is negative.\n\n" + md_table(head, rows))
+    eff = e.get("against_DOEM") or {}
+    if eff:
+        rows = [[name, f"{d['max_abs_dS']:.3f}", f"{d['max_abs_dS_over_sem']:.2g}",
+                 fmt(d["kMean_ratio"]) if d["kMean_ratio"] else "-"]
+                for name, d in sorted(eff.items(), key=lambda kv: -kv[1]["max_abs_dS_over_sem"])]
+        text += ("\n\nAgainst DOEM, largest first:\n\n"
+                 + md_table(["run", "max abs dS (z1-z6)", "in combined s.e.", "mean k ratio"],
+                            rows))
+    return text
+
+
 TABLES: dict[str, Callable[[Results], str]] = {
     "tg2d": _tg2d, "tg2d_variants": _tg2d_variants, "reynolds": _reynolds, "pysph": _pysph,
     "throughput": _throughput, "interpolation": _interpolation, "poiseuille": _poiseuille,
     "cylinder": _cylinder, "cavity": _cavity, "acoustic": _acoustic, "pipe": _pipe,
     "dsl": _dsl, "tg3d": _tg3d, "tg3d_32": _tg3d_32, "isotropic": _isotropic, "cost": _cost,
-    "malloc": _malloc,
+    "malloc": _malloc, "doem_coefficients": _doem_coefficients, "doem_engine": _doem_engine,
 }
 
 
@@ -576,7 +631,8 @@ def build() -> dict[Path, str]:
     for page in PAGES:
         src = page.replace(".md", ".in.md")
         text = (DOCS / src).read_text()
-        out[DOCS / page] = reflow(header.format(src=f"docs/{src}") + render(text, results))
+        text = header.format(src=f"docs/{src}") + render(text, results)
+        out[DOCS / page] = text if page in KEEP_LINES else reflow(text)
     return out
 
 

@@ -78,3 +78,24 @@ def test_anchors_exist(page):
         slugs = {_slug(s.lstrip("#")) for s in path.read_text().splitlines()
                  if s.startswith("#")}
         assert anchor in slugs, (page.name, target, anchor)
+
+
+def test_the_doem_engine_table_gives_each_runs_numbers():
+    mod = _make_results()
+    r = mod.Results()
+    run = {"setup": {"mesh": "coarse", "np": 1, "T_1": 16.0, "T_2": 19.0, "source": "tiny100",
+                     "source_T": 15.0},
+           "swirl_number": [0.2, 0.181, 0.182, 0.183, 0.184, 0.185, 0.186],
+           "swirl_number_sem": [0.001, 0.002, 0.002, 0.002, 0.002, 0.002, float("nan")],
+           "mean": {"kMean": 1.5e-3}, "Ck_mean": 0.031, "Ck_std": 0.004, "Ce_mean": -0.25,
+           "Ce_std": 0.05, "Ck_negative_fraction": 0.0, "Ce_negative_fraction": 0.75}
+    r.doem_engine = {"runs": {"DOEM": run, "DOEMvw": {**run, "Ce_mean": 0.03}},
+                     "against_DOEM": {"DOEMvw": {"max_abs_dS": 0.0125, "max_abs_dS_over_sem": 4.4,
+                                                 "kMean_ratio": 0.8}}}
+    text = r.table("doem_engine")
+    row = next(s for s in text.splitlines() if s.startswith("| DOEM |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1] == "0.181 ± 0.002" and cells[6] == "0.186"  # no error: the value alone
+    assert cells[7] == "0.0015" and cells[8] == "0.031 ± 0.004" and cells[11] == "75 %"
+    assert "| DOEMvw | 0.013 | 4.4 | 0.8 |" in text
+    assert "averaged over T = 16..19" in text
