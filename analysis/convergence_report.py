@@ -13,7 +13,7 @@ import numpy as np
 
 import outdirs
 
-from . import corefit
+from . import corefit, measures
 from .convergence import ConvergenceError, Triplet, cell_size, series
 from .readers import MissingData, case_record, fluid_volume
 
@@ -87,8 +87,7 @@ def load_level(d: Path) -> Level:
                                "a foamcases case (case.json)")
     if "Vz_axis_over_max" not in summary and profiles:  # the axial deficit, from the profiles
         summary = {**summary, "Vz_axis_over_max": {
-            k: (float(vz[int(np.argmin(np.abs(x)))]) / float(np.nanmax(vz))
-                if k in profiles else None) for k, (x, vz, _) in
+            k: measures.axis_over_max(x, vz) if k in profiles else None for k, (x, vz, _) in
             ((k, profiles.get(k, (None, None, None))) for k in PROFILE_LINES)}}
     return Level(name, d, summary, int(summary["cells"]), _volume(summary, d),
                  profiles=profiles)

@@ -25,7 +25,7 @@ MAX_RELATIVE_STDERR = 0.5
 class CoreFit:
     """A Lamb-Oseen fit and its verdict. ``Omega``, ``c`` and ``rms`` are None when no core
     was found (``reason`` then says why); the optimiser's raw values are kept in
-    ``Omega_fit`` and ``c_fit`` for the record."""
+    ``Omega_fit``, ``c_fit`` and ``rms_fit`` for the record."""
 
     Omega: float | None
     c: float | None
@@ -36,6 +36,7 @@ class CoreFit:
     x_max: float  # largest |x| of the fitted points
     Omega_fit: float
     c_fit: float
+    rms_fit: float
     reason: str | None
     short: str | None  # the reason in a few words, for a table cell
 
@@ -112,7 +113,8 @@ def lamb_oseen_core(
         Omega=omega if found else None, c=c if found else None, rms=rms if found else None,
         Omega_stderr=se_omega if np.isfinite(se_omega) else None,
         c_stderr=se_c if np.isfinite(se_c) else None,
-        x_min=x_min, x_max=x_max, Omega_fit=omega, c_fit=c, reason=reason, short=short)
+        x_min=x_min, x_max=x_max, Omega_fit=omega, c_fit=c, rms_fit=rms, reason=reason,
+        short=short)
 
 
 def summary_entry(core: CoreFit) -> dict | None:

@@ -202,22 +202,32 @@ class VortexFits:
 
 
 def better_fit(
-    x: ArrayLike, Vtheta: ArrayLike, r_max: float | None = None, odd: bool = True
+    x: ArrayLike, Vtheta: ArrayLike, r_max: float | None = None, odd: bool = True,
+    lamb_oseen_fit: tuple[float, float, float] | None = None,
 ) -> VortexFits:
     """Fit both models on the same points; the better one has the lower residual standard error.
 
     The residual standard error sqrt(SSR / (n - p)) charges the Lamb-Oseen model for its second
     parameter, so on a solid-body profile (Lamb-Oseen with c -> infinity fits it equally well)
-    the simpler model wins; ties also go to solid-body rotation.
+    the simpler model wins; ties also go to solid-body rotation. ``lamb_oseen_fit`` (Omega, c,
+    rms) is a Lamb-Oseen fit already made of the same points (corefit.lamb_oseen_core's), so
+    that it is not fitted twice.
     """
     xs, vs = _fit_points(x, Vtheta, r_max, odd)
-    omega_lo, c, rms_lo = fit_lamb_oseen(xs, vs, odd=True)
+    omega_lo, c, rms_lo = lamb_oseen_fit or fit_lamb_oseen(xs, vs, odd=True)
     omega_sb, rms_sb = fit_solid_body(xs, vs, odd=True)
     n = xs.size
     se_lo = rms_lo * np.sqrt(n / (n - 2))
     se_sb = rms_sb * np.sqrt(n / (n - 1))
     better: Literal["lamb_oseen", "solid_body"] = "lamb_oseen" if se_lo < se_sb else "solid_body"
     return VortexFits(omega_lo, c, rms_lo, omega_sb, rms_sb, better)
+
+
+def axis_over_max(x: ArrayLike, Vz: ArrayLike) -> float:
+    """The axial velocity at the point nearest the vortex axis (x = 0) over its maximum along
+    the line: 1 for a flat profile, below 1 for a deficit on the axis."""
+    xs, vz = np.asarray(x, dtype=float), np.asarray(Vz, dtype=float)
+    return float(vz[int(np.argmin(np.abs(xs)))]) / float(np.nanmax(vz))
 
 
 def centre_slope(x: ArrayLike, Vtheta: ArrayLike, half_width: float) -> float:

@@ -188,8 +188,9 @@ def measure_case(case: Path, name: str | None = None, full_field: bool = True) -
             s["vortex_centre_x_over_R"][key] = _finite(x0)
             xs = x - x0
             result.profiles[key] = (xs, vz, uy)
-            fit = measures.better_fit(xs, uy, r_max=FIT_RADIUS)
             core = corefit.lamb_oseen_core(xs, uy, r_max=FIT_RADIUS)
+            fit = measures.better_fit(xs, uy, r_max=FIT_RADIUS,
+                                      lamb_oseen_fit=(core.Omega_fit, core.c_fit, core.rms_fit))
             s["lamb_oseen"][key] = corefit.summary_entry(core)
             s["solid_body"][key] = {"Omega": _finite(fit.Omega_solid_body),
                                     "rms": _finite(fit.rms_solid_body)}
@@ -204,8 +205,7 @@ def measure_case(case: Path, name: str | None = None, full_field: bool = True) -
             slope = measures.centre_slope(xs, uy, CENTRE_HALF_WIDTH)
             s["centre_slope"][key] = _finite(slope)
             s["axial_vorticity_centre"][key] = _finite(measures.axial_vorticity_from_slope(slope))
-            s["Vz_axis_over_max"][key] = _finite(float(vz[int(np.argmin(np.abs(xs)))])
-                                                 / float(np.nanmax(vz)))
+            s["Vz_axis_over_max"][key] = _finite(measures.axis_over_max(xs, vz))
         except (MissingData, KeyError, ValueError) as exc:
             notes[f"profile_{key}"] = str(exc)
 

@@ -73,3 +73,23 @@ def test_review_nulls_coreless_fits_of_an_old_summary():
     assert new["lamb_oseen"]["z5"] is None and new["better_fit"]["z5"] == "solid_body"
     assert "no core" in new["notes"]["lamb_oseen_z5"]
     assert old["lamb_oseen"]["z5"]["c"] == 899.0 and not old["notes"]  # input untouched
+
+
+def test_the_choice_of_model_is_the_same_with_the_core_fit_passed_in():
+    from analysis import corefit, measures
+
+    x = np.linspace(-0.8, 0.8, 81)
+    for v in (measures.lamb_oseen(x, 1.3, 0.25), 0.7 * x):  # a core, then solid-body rotation
+        core = corefit.lamb_oseen_core(x, v, r_max=0.6)
+        own = measures.better_fit(x, v, r_max=0.6)
+        passed = measures.better_fit(x, v, r_max=0.6,
+                                     lamb_oseen_fit=(core.Omega_fit, core.c_fit, core.rms_fit))
+        assert passed == own
+
+
+def test_axis_over_max_is_the_axis_value_over_the_peak():
+    from analysis import measures
+
+    x = np.linspace(-1, 1, 41)
+    vz = 1.0 - 0.4 * np.exp(-(x / 0.2) ** 2)  # a 40 % deficit on the axis
+    assert measures.axis_over_max(x + 0.01, vz) == pytest.approx(0.6 / vz.max(), rel=1e-12)
