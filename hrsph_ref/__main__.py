@@ -113,7 +113,7 @@ def _parser() -> argparse.ArgumentParser:
         _add_threads(c)
     from .job import add_parser as add_job
 
-    add_job(sub, _add_fields, CASES)  # `job reference CASE ... --ranks N --out DIR`
+    add_job(sub, _add_fields, CASES)  # `job run|reference CASE ... --ranks N --out DIR`
     sub.add_parser("list", help="cases, their parameters and defaults")
     return p
 
@@ -239,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
 
         try:
             return job.main(args, CASES, _option)
-        except ValueError as err:
+        except (ValueError, rundir.LockError) as err:  # bad input, or its run is being written
             print(f"error: {err}", file=sys.stderr)
             return EXIT_BAD_INPUT
     try:

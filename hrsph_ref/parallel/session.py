@@ -56,6 +56,19 @@ def active() -> Decomposed | None:
     return _active
 
 
+def check_run(case: Any, cp: Any, sp: SolverParams, ranks: int) -> int:
+    """The ghost width of the run on ``ranks`` ranks; ValueError if the decomposition cannot
+    take it: slabs thinner than the ghosts (check_ranks), or a penalised case on more than
+    one rank."""
+    phys = case.physics(cp)
+    g = ghost_width(sp.kernel, sp.remesh_kernel, sp.fd_order, sp.filter_order)
+    check_ranks(phys.n, ranks, g)
+    if case.penalty is not None and ranks > 1:
+        raise ValueError(f"{case.name} is a penalised case, whose step is not decomposed on "
+                         "MPI ranks: run it on one (without mpirun)")
+    return g
+
+
 def make_slab(comm: Any, phys: Physics, sp: SolverParams) -> Slab:
     g = ghost_width(sp.kernel, sp.remesh_kernel, sp.fd_order, sp.filter_order)
     check_ranks(phys.n, comm.Get_size(), g)
@@ -232,10 +245,7 @@ def session(case: Any = None, cp: Any = None, sp: SolverParams | None = None
     comm = _comm()
     try:
         if case is not None and sp is not None:
-            if case.penalty is not None and comm.Get_size() > 1:
-                raise ValueError(f"{case.name} is a penalised case, whose step is not "
-                                 "decomposed on MPI ranks: run it on one (without mpirun)")
-            make_slab(comm, case.physics(cp), sp)
+            check_run(case, cp, sp, comm.Get_size())
         _active = Decomposed(comm)
         yield
     finally:
