@@ -32,6 +32,7 @@ from foamcases.records import RecordError, read_record
 from foamcases.runner import RunError, run_case
 from foamcases.spec import CELLS_PER_RANK_MIN, PRESET_SCALE, CaseSpec, Resolution, SpecError
 
+from . import publish
 from .plan import NP, Run, plan
 
 STUDY = Path(__file__).resolve().parent
@@ -42,7 +43,6 @@ LOG_TAIL = 60
 # The extra samples of the flow-feature measures (docs/measures.md), for every study case
 # from its start; they leave the flow as it is, so a case written without them resumes.
 SAMPLING = {"wall_stats": True, "plane_series_T": 0.02}
-MONITOR_ROWS = 2000
 
 
 def spec_of(run: Run) -> CaseSpec:
@@ -65,7 +65,8 @@ def done(out: Path) -> bool:
 
 
 def keep(case: Path, out: Path, extra: dict) -> None:
-    """What a run leaves in git: its case.json, run.json, the solver log's tail."""
+    """What a run leaves in git: its case.json, run.json, the solver log's tail, and of the
+    analysis report what study/publish.py keeps (scalars and series, not fields)."""
     for f in ("case.json", "run.json"):
         if (case / f).exists():
             shutil.copy2(case / f, out / f)
@@ -73,15 +74,10 @@ def keep(case: Path, out: Path, extra: dict) -> None:
     if logs:
         lines = logs[-1].read_text(errors="replace").splitlines()
         (out / "log_tail.txt").write_text("\n".join(lines[-LOG_TAIL:]) + "\n")
-    # The monitor series has a row per step: keep every k-th so a run stays small in git
-    # (summary.json's statistical error was computed from every step).
-    for mon in out.glob("*_monitor_U.csv"):
-        rows = mon.read_text().splitlines()
-        every = max(1, (len(rows) - 1) // MONITOR_ROWS)
-        mon.write_text("\n".join(rows[:1] + rows[1::every]) + "\n")
-        extra["monitor_csv_every_nth_step"] = every
-    (out / "study_run.json").write_text(json.dumps(extra, indent=2) + "\n")
     shrink_pngs(out)
+    # the figures the study keeps, the series thinned and rounded: a run stays small in git
+    publish.trim(out, extra)
+    (out / "study_run.json").write_text(json.dumps(extra, indent=2) + "\n")
 
 
 def shrink_pngs(folder: Path, colours: int = 128) -> None:

@@ -20,7 +20,7 @@ from foamcases.dictionaries import write_case
 from foamcases.runner import run_case
 from foamcases.spec import CaseSpec
 from outdirs import OutDirError, made_by
-from study import make_report, run_study
+from study import make_report, publish, run_study
 from study.plan import plan
 
 pytestmark = pytest.mark.openfoam
@@ -104,6 +104,9 @@ def test_results_are_published_through_outdirs(finished, tmp_path):
     cells = json.loads((finished / "case.json").read_text())["derived"]["cells"]
     assert loaded[run.name].summary["cells"] == cells
     assert json.loads((out / "study_run.json").read_text())["name"] == run.name
+    # what the study keeps of the report: its rules leave nothing to change
+    assert not publish.needs_trim(out)
+    assert {p.name for p in out.glob("*.png")} == {run.name + s for s in publish.KEPT_FIGURES}
     # its own results are replaced whole
     (out / "stale.png").write_text("x")
     run_study._publish(run, run_study.spec_of(run), finished, out, None, None, None)
