@@ -114,6 +114,12 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
     out = runs_dir / run.key
     case = cases / run.key
     spec = spec_of(run)
+    if case.is_symlink() and case.resolve().name != run.name:
+        # The analysis names a case's results after its real folder: the study would publish
+        # them under a name that its README cannot read. (A source, map_from, may be a link.)
+        raise SystemExit(f"error: {case} links to {case.resolve()}: its results would be "
+                         f"named {case.resolve().name}, not {run.name}; give the case a folder "
+                         f"of the run's name (a copy with hard links: cp -al TARGET {case})")
     # before the run, not after hours of it: results can go nowhere but the study's own place
     outdirs.check_replaceable(out, f"results of {run.key}", "study", force=True)
     if reanalyse:
