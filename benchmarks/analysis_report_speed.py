@@ -23,22 +23,9 @@ from pathlib import Path
 from foamcases.dictionaries import write_case
 from foamcases.runner import run_case
 from foamcases.spec import CaseSpec
+from outdirs import interrupts
 
 RESULTS = Path(__file__).resolve().parent / "results"
-# An interrupted benchmark exits as a shell reports a process killed by the signal.
-INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
-
-
-class Interrupted(KeyboardInterrupt):
-    def __init__(self, signum: int):
-        super().__init__(f"signal {signum}")
-        self.signum = signum
-
-
-def _interrupt(signum: int, _frame) -> None:
-    for s in INTERRUPTED:  # a second signal must not cut short the solver's stopping
-        signal.signal(s, signal.SIG_IGN)
-    raise Interrupted(signum)
 
 
 def main() -> None:
@@ -81,17 +68,17 @@ def main() -> None:
 
 
 def run() -> int:
-    """main, with SIGINT and SIGTERM stopping the case's solver (foamcases' runner does on
-    KeyboardInterrupt) and giving the exit codes 130 and 143."""
-    for s in INTERRUPTED:
-        signal.signal(s, _interrupt)
+    """main, with SIGINT and SIGTERM (outdirs.interrupts) stopping the case's solver
+    (foamcases' runner does on KeyboardInterrupt) and giving the exit codes 130 and 143; a
+    second signal cannot cut the solver's stopping short."""
+    interrupts.install()
     try:
         main()
     except KeyboardInterrupt as exc:
-        signum = getattr(exc, "signum", signal.SIGINT)
+        signum = interrupts.signal_of(exc)
         print(f"interrupted by {signal.Signals(signum).name}: no result written",
               file=sys.stderr)
-        return INTERRUPTED[signum]
+        return 128 + signum
     return 0
 
 

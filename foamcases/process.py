@@ -4,9 +4,10 @@ Each step runs in a session of its own (so a terminal's Ctrl-C reaches the runne
 the runner decides), and dies with the runner (PR_SET_PDEATHSIG). Open MPI puts every rank in
 a process group of its own, so stopping a step signals its whole session: mpirun and ranks.
 
-SIGINT and SIGTERM raise Interrupted in the runner, but only while a step runs (armed()): a
-signal during bookkeeping (run.json) is kept and raised once that is written. A second signal
-while shutting down neither raises nor is lost: it makes the stop use SIGKILL at once.
+SIGINT and SIGTERM follow outdirs.interrupts, with the runner deferring: they raise
+Interrupted only while a step runs (armed()); a signal during bookkeeping (run.json) is kept
+and raised once that is written. A second signal while shutting down neither raises nor is
+lost (interrupts.repeated()): it makes the stop use SIGKILL at once.
 """
 
 from __future__ import annotations
@@ -16,89 +17,38 @@ import ctypes
 import os
 import signal
 import subprocess
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+from outdirs import interrupts
+from outdirs.interrupts import Interrupted, raise_pending
+
+__all__ = ["Interrupted", "install", "interruptions", "armed", "raise_pending", "start", "stop",
+           "session_pids", "start_time", "pids_in"]
+
 # How long a stopped step may take to exit before it is killed.
 STOP_TIMEOUT_S = 20.0
 _PR_SET_PDEATHSIG = 1
 
 
-class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM reached the runner; the exit code is 128 + signum. A
-    KeyboardInterrupt, so that a caller's Ctrl-C handling takes a SIGTERM alike."""
-
-    def __init__(self, signum: int):
-        super().__init__(f"interrupted by {signal.Signals(signum).name}")
-        self.signum = signum
-
-    @property
-    def exit_code(self) -> int:
-        return 128 + self.signum
-
-
-class _State:
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self.armed = 0
-        self.escalate = False
-
-
-_state = _State()
-
-
-def _handler(signum: int, frame: object) -> None:
-    if _state.signum is None:
-        _state.signum = signum
-        if _state.armed:
-            raise Interrupted(signum)
-    else:
-        _state.escalate = True  # a second signal: stop hard, but finish the bookkeeping
-
-
 def install() -> None:
-    """Take SIGINT and SIGTERM for the rest of the process (the command line's run)."""
-    if threading.current_thread() is threading.main_thread():
-        for s in SIGNALS:
-            signal.signal(s, _handler)
+    """The runner's signal handling for the rest of the process (the command line's run)."""
+    interrupts.install(deferred=True)
 
 
 @contextlib.contextmanager
 def interruptions() -> Iterator[None]:
-    """SIGINT and SIGTERM handled as above while the body runs; the caller's handlers are
-    restored after (unless install() made them the process's)."""
-    main = threading.current_thread() is threading.main_thread()
-    ours = main and all(signal.getsignal(s) is _handler for s in SIGNALS)
-    prev = {s: signal.getsignal(s) for s in SIGNALS} if main and not ours else {}
-    if not ours:
-        _state.__init__()
-    for s in prev:
-        signal.signal(s, _handler)
-    try:
+    """The runner's signal handling while the body runs; the caller's handlers are restored
+    after. Under a caller's own interrupts.handling() or install() (the study's, a
+    benchmark's) the body defers as well, and a signal kept in it is raised at its end."""
+    with interrupts.handling(deferred=True), interrupts.deferred():
         yield
-    finally:
-        for s, h in prev.items():
-            signal.signal(s, h)
 
 
-@contextlib.contextmanager
-def armed() -> Iterator[None]:
-    """A step: a signal raises Interrupted in it (one that came before is raised at once)."""
-    raise_pending()
-    _state.armed += 1
-    try:
-        yield
-    finally:
-        _state.armed -= 1
-
-
-def raise_pending() -> None:
-    if _state.signum is not None:
-        raise Interrupted(_state.signum)
+# A step: a signal raises Interrupted in it (one that came before is raised at its entry).
+armed = interrupts.interruptible
 
 
 try:  # looked up here, so that the child between fork and exec only calls it
@@ -183,7 +133,7 @@ def stop(proc: subprocess.Popen, sig: int = signal.SIGTERM,
         left = session_pids(sid)
         if proc.returncode is not None and not left:
             return
-        if not killed and (_state.escalate or time.monotonic() > deadline):
+        if not killed and (interrupts.repeated() or time.monotonic() > deadline):
             _signal_all([proc.pid, *left], signal.SIGKILL)
             killed, deadline = True, time.monotonic() + 10.0
         elif killed and time.monotonic() > deadline:

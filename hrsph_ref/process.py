@@ -8,13 +8,15 @@ and a high trim threshold the heap keeps what it once held and reuses it: on 64^
 Taylor-Green 17 times fewer page faults, 8-16 % less wall time, 2 % more peak memory
 (benchmarks/results/hrsph_memory.md). Not glibc (macOS, musl): nothing is done.
 
-Signals. Under long_run() SIGINT (Ctrl-C) and SIGTERM (`kill`, a batch system's time limit)
-raise Interrupted, a KeyboardInterrupt that keeps the signal: the run loops catch it, write
-their checkpoint and an "interrupted" summary, and the command exits 128 + signum (130, 143),
-so that a batch system or an `&&` chain sees that the run did not finish. Inside deferred()
-(a run's set-up and its final writes) a signal is kept instead, and raised by raise_pending()
-or at the entry of interruptible() (the step loop). A second signal never raises: it would
-cut the writing of the checkpoint and summary short; it is noted on stderr.
+Signals follow outdirs.interrupts. Under long_run() SIGINT (Ctrl-C) and SIGTERM (`kill`, a
+batch system's time limit) raise Interrupted, a KeyboardInterrupt that keeps the signal: the
+run loops catch it, write their checkpoint and an "interrupted" summary, and the command exits
+128 + signum (130, 143), so that a batch system or an `&&` chain sees that the run did not
+finish. Inside deferred() (a run's set-up and its final writes) a signal is kept instead, and
+raised by raise_pending() or at the entry of interruptible() (the step loop); at the end of
+deferred() it stays kept, so that a run stopped during its final writes still returns its
+summary (and exit_code() gives 128 + signum). A second signal never raises: it would cut the
+writing of the checkpoint and summary short; it is noted on stderr.
 """
 
 from __future__ import annotations
@@ -25,14 +27,32 @@ import ctypes.util
 import os
 import signal
 import sys
-import threading
 from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager
+
+from outdirs import interrupts
+from outdirs.interrupts import (
+    Interrupted,
+    exit_code,
+    interruptible,
+    raise_pending,
+    signal_of,
+    stop_signal,
+)
+from outdirs.lock import LockError
+
+__all__ = ["keep_freed_memory", "Interrupted", "stop_signal", "signal_of", "reason",
+           "exit_code", "raise_pending", "deferred", "interruptible", "long_run",
+           "stop_if_interrupted", "main_exit"]
+
+# The shared signal state, which parallel.session and reference.distributed read (is the
+# caller inside a deferred block?).
+_state = interrupts._state
 
 # mallopt parameters (malloc.h)
 M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_MAX = -1, -2, -4
 _KEEP = 1 << 30  # 1 GiB of free memory at the heap's top before it is returned
 _done = False
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def keep_freed_memory() -> bool:
@@ -54,45 +74,10 @@ def keep_freed_memory() -> bool:
     return _done
 
 
-class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM stopped the run; a KeyboardInterrupt, so that code that handles
-    Ctrl-C handles a SIGTERM alike."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(f"interrupted by {signal.Signals(signum).name}")
-        self.signum = signum
-
-
-class _State:
-    def __init__(self) -> None:
-        self.signum: int | None = None  # the first stop signal
-        self.raised = False  # Interrupted was raised for it
-        self.deferred = False
-
-
-_state = _State()
-
-
-def _handler(signum: int, frame: object) -> None:
-    if _state.signum is None:
-        _state.signum = signum
-        if not _state.deferred:
-            _state.raised = True
-            raise Interrupted(signum)
-        return
+def _already_stopping(signum: int) -> None:
     # os.write, not print: stderr's buffer may be in the middle of a write (the progress bar)
     os.write(2, f"\n{signal.Signals(signum).name}: already stopping; the checkpoint and the "
                 "summary are being written\n".encode())
-
-
-def stop_signal() -> int | None:
-    """The first SIGINT or SIGTERM of this long run, or None."""
-    return _state.signum
-
-
-def signal_of(exc: BaseException) -> int:
-    """The signal of an interrupt (a plain KeyboardInterrupt is Ctrl-C's SIGINT)."""
-    return getattr(exc, "signum", None) or _state.signum or signal.SIGINT
 
 
 def reason(exc: BaseException) -> str:
@@ -100,65 +85,28 @@ def reason(exc: BaseException) -> str:
     return f"interrupted by {signal.Signals(signal_of(exc)).name}"
 
 
-def exit_code(code: int = 0) -> int:
-    """128 + the stop signal if one came (130 for SIGINT, 143 for SIGTERM), else code."""
-    return 128 + _state.signum if _state.signum is not None else code
-
-
-def raise_pending() -> None:
-    """Raise Interrupted for a signal kept by deferred() and not raised yet."""
-    if _state.signum is not None and not _state.raised:
-        _state.raised = True
-        raise Interrupted(_state.signum)
-
-
-@contextlib.contextmanager
-def deferred() -> Iterator[None]:
-    """A signal in the body is kept, not raised (set-up, the final writes)."""
-    old, _state.deferred = _state.deferred, True
-    try:
-        yield
-    finally:
-        _state.deferred = old
-
-
-@contextlib.contextmanager
-def interruptible() -> Iterator[None]:
-    """A signal in the body raises Interrupted; one kept before is raised at the entry."""
-    old, _state.deferred = _state.deferred, False
-    try:
-        raise_pending()
-        yield
-    finally:
-        _state.deferred = old
+def deferred() -> AbstractContextManager[None]:
+    """A signal in the body is kept, not raised (set-up, the final writes); it stays kept
+    after the body (interrupts.deferred(raise_at_end=False))."""
+    return interrupts.deferred(raise_at_end=False)
 
 
 @contextlib.contextmanager
 def long_run() -> Iterator[None]:
     """Memory kept for reuse (for the rest of the process), and for the body SIGINT and
-    SIGTERM handled as above; the previous handlers are restored after, so that a caller (a
-    test run, say) keeps its own. Outside the main thread signals cannot be set: memory
-    only."""
+    SIGTERM handled as above (interrupts.handling); the previous handlers are restored after,
+    so that a caller (a test run, say) keeps its own. Outside the main thread signals cannot
+    be set: memory only."""
     keep_freed_memory()
-    if threading.current_thread() is not threading.main_thread():
+    with interrupts.handling(on_repeat=_already_stopping):
         yield
-        return
-    old = {s: signal.getsignal(s) for s in SIGNALS}
-    _state.__init__()
-    for s in SIGNALS:
-        signal.signal(s, _handler)
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
 
 
 def stop_if_interrupted(summary: dict) -> dict:
     """A run's summary, passed on; Interrupted if a signal stopped that run, so that a
     script of several runs stops too (its checkpoint and summary are written)."""
     if summary.get("status") == "interrupted":
-        raise Interrupted(_state.signum or signal.SIGINT)
+        raise Interrupted(stop_signal() or signal.SIGINT)
     return summary
 
 
@@ -166,8 +114,6 @@ def main_exit(body: Callable[[], int | None]) -> int:
     """The exit code of a long script's body, run under long_run(): its own (0 for None), 128
     + the signal if one stopped it, 2 with a message for bad input (ValueError, a held
     lock: refused before anything is written)."""
-    from .rundir import LockError
-
     try:
         with long_run():
             code = body() or 0

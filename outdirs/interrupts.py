@@ -13,13 +13,15 @@ Where an exception must not appear, the signal is kept instead and raised later:
 - when ``handling(deferred=True)``: everywhere except inside ``interruptible()`` (a runner
   that waits on a child process most of its time).
 
-A kept signal is raised at the end of the outermost ``deferred()``, at the entry of
-``interruptible()`` or by ``raise_pending()``. A second signal never raises (it would cut the
-clean-up short); it is counted (``repeated()``) and, if given, ``on_repeat`` is called.
+A kept signal is raised at the end of the outermost ``deferred()`` (unless it is told to keep
+it), at the entry of ``interruptible()`` or by ``raise_pending()``. A second signal never
+raises (it would cut the clean-up short); it is counted (``repeated()``) and, if given,
+``on_repeat`` is called.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import signal
 import threading
@@ -94,12 +96,23 @@ def handling(deferred: bool = False,
             signal.signal(s, h)
 
 
+def _at_exit() -> None:
+    # As it shuts down, CPython sets SIG_DFL where a Python handler was: a signal after the
+    # first, landing then, would kill the process instead of being counted.
+    if _ours() and _state.signum is not None:
+        for s in SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+
+
 def install(deferred: bool = False, on_repeat: Callable[[int], None] | None = None) -> None:
-    """handling() for the rest of the process (a command line's main)."""
+    """handling() for the rest of the process (a command line's main), its shutdown too:
+    after a stop signal, later ones are ignored while the interpreter exits."""
     if threading.current_thread() is threading.main_thread() and not _ours():
         _state.__init__(deferred, on_repeat)
         for s in SIGNALS:
             signal.signal(s, _handler)
+        atexit.unregister(_at_exit)
+        atexit.register(_at_exit)
 
 
 def raise_pending() -> None:
@@ -110,15 +123,19 @@ def raise_pending() -> None:
 
 
 @contextlib.contextmanager
-def deferred() -> Iterator[None]:
+def deferred(raise_at_end: bool = True) -> Iterator[None]:
     """A signal in the body is kept, not raised; it is raised when the outermost deferred()
-    ends, unless the command as a whole defers (handling(deferred=True))."""
+    ends, unless the command as a whole defers (handling(deferred=True)). With
+    raise_at_end=False it stays kept after the block, for a later interruptible() or
+    raise_pending() and for exit_code(): a run whose set-up and final writes are one such
+    block ends with its summary, not with an exception, when the signal comes in its final
+    writes (hrsph_ref's runs)."""
     old, _state.deferred = _state.deferred, True
     try:
         yield
     finally:
         _state.deferred = old
-    if not old:
+    if not old and raise_at_end:
         raise_pending()
 
 

@@ -8,8 +8,9 @@ is skipped unless --force, so an interrupted study continues where it stopped. C
 time directories) live in --cases/<mesh>/<name>, outside git; only the analysis output is
 kept here. A run's results directory is replaced only when it carries study_run.json (outdirs,
 tool "study"), and through a temporary sibling, so a failure part-way keeps the old results.
-SIGINT or SIGTERM stops the running case (its solver is stopped and waited for; the case is
-kept and resumes) and exits with 130 or 143.
+SIGINT or SIGTERM (outdirs.interrupts) stops the running case (its solver is stopped and
+waited for; the case is kept and resumes) and exits with 130 or 143; later signals are
+ignored, so that they cannot cut the stopping short.
 """
 
 from __future__ import annotations
@@ -31,14 +32,13 @@ from foamcases.models import model as les_model
 from foamcases.records import RecordError, read_record
 from foamcases.runner import RunError, run_case
 from foamcases.spec import CELLS_PER_RANK_MIN, PRESET_SCALE, CaseSpec, Resolution, SpecError
+from outdirs import interrupts
 
 from . import publish
 from .plan import NP, Run, plan
 
 STUDY = Path(__file__).resolve().parent
 RUNS = STUDY / "runs"
-# Exit codes of an interrupted study, as a shell reports a process killed by the signal.
-INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 LOG_TAIL = 60
 # The extra samples of the flow-feature measures (docs/measures.md), for every study case
 # from its start; they leave the flow as it is, so a case written without them resumes.
@@ -93,22 +93,6 @@ def shrink_pngs(folder: Path, colours: int = 128) -> None:
         q.save(f, optimize=True)
 
 
-class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM: a KeyboardInterrupt, so that the foamcases runner stops its solver."""
-
-    def __init__(self, signum: int):
-        super().__init__(f"signal {signum}")
-        self.signum = signum
-
-
-def _interrupt(signum: int, _frame) -> None:
-    # The first signal interrupts; later ones are ignored, so that they do not cut short the
-    # runner's stopping of the solver (which waits for it).
-    for s in INTERRUPTED:
-        signal.signal(s, signal.SIG_IGN)
-    raise Interrupted(signum)
-
-
 def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
             runs_dir: Path = RUNS) -> None:
     out = runs_dir / run.key
@@ -159,7 +143,7 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
         if not _finished(case):
             info = run_case(case, resume=resume, progress=True)
             if info.get("status") == "interrupted":  # the runner took the signal itself
-                raise Interrupted(int(info.get("signal") or signal.SIGINT))
+                raise interrupts.Interrupted(int(info.get("signal") or signal.SIGINT))
     except RunError as exc:
         # The solver's own failure (divergence) is a result of the study, recorded and shown;
         # anything else (mesh, mapping, set-up) is an error that stops the study.
@@ -281,7 +265,10 @@ def main(argv: list[str] | None = None) -> int:
         runs = [r for r in runs if r.key in names or (r.mesh == a.mesh and r.name in names)]
     cases = Path(a.cases)
     cases.mkdir(parents=True, exist_ok=True)
-    old = {s: signal.signal(s, _interrupt) for s in INTERRUPTED}
+    # The first signal raises Interrupted (a KeyboardInterrupt: the foamcases runner stops its
+    # solver on it); later ones are counted only. The caller's handlers come back after.
+    old = {s: signal.getsignal(s) for s in interrupts.SIGNALS}
+    interrupts.install()
     current = None
     try:
         for i, r in enumerate(runs):
@@ -291,16 +278,16 @@ def main(argv: list[str] | None = None) -> int:
             # from belong to the tiny study too and are re-run only by the tiny study's --force.
             run_one(r, cases, a.force and not a.reanalyse and r.mesh == a.mesh, a.reanalyse,
                     runs_dir)
-    except KeyboardInterrupt as exc:  # foamcases.process.Interrupted too, with its signum
-        for s in INTERRUPTED:  # a later signal must not turn the exit into a traceback
+    except KeyboardInterrupt as exc:  # interrupts.Interrupted, with its signum
+        for s in interrupts.SIGNALS:  # a later signal must not turn the exit into a traceback
             signal.signal(s, signal.SIG_IGN)
-        signum = getattr(exc, "signum", signal.SIGINT)
+        signum = interrupts.signal_of(exc)
         where = f" during {current.key}; its case {cases / current.key} is kept" if current \
             else ""
         print(f"interrupted by {signal.Signals(signum).name}{where}; results published so "
               "far are kept (make study-resume continues)", file=sys.stderr, flush=True)
         old = {}  # signals stay ignored until the process exits: a late one must not kill it
-        return INTERRUPTED[signum]
+        return 128 + signum
     except (outdirs.OutDirError, LockError, RecordError, InitError, SpecError,
             FileNotFoundError) as exc:
         # a foreign directory, a case in use, a damaged record, a missing or unusable source
