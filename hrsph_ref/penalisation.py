@@ -158,14 +158,53 @@ def _at_particles(x: Array | None, f: Array, h: float, sp: SolverParams) -> Arra
     return m2p(x, f, h, sp.kernel, sp.backend)
 
 
-def _penalise(x: Array | None, u: Array, m: Array, pen: Penalty, phys: Physics,
-              sp: SolverParams, dt: float) -> tuple[Array, Array]:
-    """Half a step of the exact penalty update; returns (u, momentum removed (d,))."""
-    f = _at_particles(x, np.concatenate([pen.chi[None], pen.u_o]), phys.h, sp)
+def penalty_fields(pen: Penalty) -> Array:
+    """chi and U_o as one mesh array (1 + d, *shape), to interpolate together."""
+    return np.concatenate([pen.chi[None], pen.u_o])
+
+
+def relax_at(f: Array, u: Array, m: Array, pen: Penalty, phys: Physics, dt: float
+             ) -> tuple[Array, Array]:
+    """The exact penalty update over dt of particles (u, m) at which penalty_fields are f;
+    returns (u, momentum removed (d,))."""
     chi_p, uo_p = np.clip(f[0], 0.0, 1.0), f[1:]
     rho_p = m / phys.h**phys.dim  # the particle's density (its nominal volume is h^d)
     new = relax(u, uo_p, chi_p / (pen.eta * rho_p), dt)
     return new, (u - new) @ m
+
+
+def _penalise(x: Array | None, u: Array, m: Array, pen: Penalty, phys: Physics,
+              sp: SolverParams, dt: float) -> tuple[Array, Array]:
+    """Half a step of the exact penalty update; returns (u, momentum removed (d,))."""
+    return relax_at(_at_particles(x, penalty_fields(pen), phys.h, sp), u, m, pen, phys, dt)
+
+
+def mesh_rhs_fields(pen: Penalty, a: Array, um: Array, h: float, sp: SolverParams) -> Array:
+    """The mesh fields a stage interpolates to the particles: the acceleration with the body
+    force, chi div u (porosity on), chi and U_o (the explicit scheme)."""
+    if pen.force is not None:
+        a = a + pen.force
+    fields = [a]
+    if pen.porosity:
+        fields.append((pen.chi * op.divergence(um, h, sp.fd_order))[None])
+    if pen.scheme == "explicit":
+        fields.append(penalty_fields(pen))
+    return np.concatenate(fields)
+
+
+def particle_rhs(f: Array, u: Array, m: Array, pen: Penalty, dim: int, cell: float
+                 ) -> tuple[Array, Array]:
+    """(du/dt, dm/dt) of the particles from mesh_rhs_fields at them, f."""
+    a_p = f[:dim]
+    mdot = np.zeros_like(m)
+    k = dim
+    if pen.porosity:
+        mdot = -(1.0 / pen.phi - 1.0) * f[k] * m
+        k += 1
+    if pen.scheme == "explicit":
+        rate = np.clip(f[k], 0.0, 1.0) / (pen.eta * m / cell)
+        a_p = a_p - rate * (u - f[k + 1:k + 1 + dim])
+    return a_p, mdot
 
 
 def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
@@ -176,7 +215,6 @@ def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
     h, dim, shape = phys.h, phys.dim, phys.shape
     cell = h**dim
     calls = [0]
-    grow = 1.0 / pen.phi - 1.0
 
     def rhs(t: float, y: list[Array]) -> list[Array]:
         x, u, m = y
@@ -195,32 +233,22 @@ def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
         um = mesh[1:] / mass
         a, _ = acceleration(rho, um, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
                             sp.model, sp.cs, sp.backend, sp.fd_order)
-        if pen.force is not None:
-            a = a + pen.force
-        fields = [a]
-        if pen.porosity:
-            fields.append((pen.chi * op.divergence(um, h, sp.fd_order))[None])
-        if pen.scheme == "explicit":
-            fields.append(np.concatenate([pen.chi[None], pen.u_o]))
-        f = _at_particles(None if identity else x, np.concatenate(fields), h, sp)
-        a_p = f[:dim]
-        mdot = np.zeros_like(m)
-        k = dim
-        if pen.porosity:
-            mdot = -grow * f[k] * m
-            k += 1
-        if pen.scheme == "explicit":
-            rate = np.clip(f[k], 0.0, 1.0) / (pen.eta * m / cell)
-            a_p = a_p - rate * (u - f[k + 1:k + 1 + dim])
-        return [u, a_p, mdot]
+        f = _at_particles(None if identity else x, mesh_rhs_fields(pen, a, um, h, sp), h, sp)
+        return [u, *particle_rhs(f, u, m, pen, dim, cell)]
 
     return rhs
 
 
 def advance(state, phys: Physics, sp: SolverParams, dt: float, gnorm: float, pen: Penalty,
             filter_scale: float = 1.0):
-    """One penalised step: P(dt/2), RK3 of the rest, remeshing if due, P(dt/2) (Strang)."""
+    """One penalised step: P(dt/2), RK3 of the rest, remeshing if due, P(dt/2) (Strang).
+    Under mpirun the ranks step their slabs of the mesh (hrsph_ref/parallel), each with its
+    slab of the solids, and the drag is the sum over the ranks."""
+    from .parallel import session as parallel_session
     from .solver import Instability, State, filter_strength
+
+    if (slabs := parallel_session.active()) is not None:
+        return slabs.advance(state, phys, sp, dt, gnorm, filter_scale, pen)
 
     on_nodes = state.since_remesh == 0
     u, m = state.u, state.m

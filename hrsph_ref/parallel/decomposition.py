@@ -105,6 +105,12 @@ class Slab:
         """Global plane index of the extended slab's first plane."""
         return self.bounds[0] - self.ghosts
 
+    def extended(self, f: Array) -> Array:
+        """The extended slab (..., planes + 2 G) of a global mesh field (..., n): its own
+        planes and the ghosts' values, taken round the periodic boundary."""
+        n = self.shape[-1]
+        return np.take(f, (self.origin() + np.arange(self.ext_shape[-1])) % n, axis=-1)
+
     def shifts(self, z: Array, h: float) -> Array:
         """Per particle of this slab (at the start of a step): the amount to subtract from
         its last coordinate so that it sits in the extended slab, within half a cell of its

@@ -8,7 +8,10 @@ arrays, a checkpoint is the serial one (a run resumes on any rank count, serial 
 and the ranks > 0 (``serve``) keep their slab's particles from one step to the next: after a
 remesh every particle sits on a node of its own slab, so the next step needs no exchange of
 particles. Particles that were not remeshed (``remesh_every`` > 1) are handed out again by
-rank 0 at the next step, each to the owner of its nearest node.
+rank 0 at the next step, each to the owner of its nearest node. A penalised case's step
+(penalisation.advance) comes here with its Penalty: at the first step rank 0 sends every rank
+its extended slab of the solids, which the ranks keep for the run, and the drag, summed over
+the ranks, is set on rank 0's Penalty for the records.
 
 mpi4py is imported only under an MPI launcher, so a serial run needs neither mpi4py nor MPI.
 """
@@ -27,7 +30,7 @@ from .. import process
 from ..interpolation import node_positions
 from ..params import Physics, SolverParams
 from .decomposition import Slab, check_ranks, ghost_width
-from .step import Particles, advance, gradient_maxima
+from .step import Particles, advance, gradient_maxima, slab_penalty
 
 # Set by the launchers for each rank: Open MPI's mpirun, PMI(x) of srun and MPICH.
 LAUNCHER_VARS = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE")
@@ -58,14 +61,9 @@ def active() -> Decomposed | None:
 
 def check_run(case: Any, cp: Any, sp: SolverParams, ranks: int) -> int:
     """The ghost width of the run on ``ranks`` ranks; ValueError if the decomposition cannot
-    take it: slabs thinner than the ghosts (check_ranks), or a penalised case on more than
-    one rank."""
-    phys = case.physics(cp)
+    take it: slabs thinner than the ghosts (check_ranks)."""
     g = ghost_width(sp.kernel, sp.remesh_kernel, sp.fd_order, sp.filter_order)
-    check_ranks(phys.n, ranks, g)
-    if case.penalty is not None and ranks > 1:
-        raise ValueError(f"{case.name} is a penalised case, whose step is not decomposed on "
-                         "MPI ranks: run it on one (without mpirun)")
+    check_ranks(case.physics(cp).n, ranks, g)
     return g
 
 
@@ -81,17 +79,19 @@ class _Engine:
     def __init__(self, comm: Any) -> None:
         self.comm = comm
         self.part: Particles | None = None
+        self.pen: Any = None  # a penalised run's solids on this rank's extended slab
 
-    def step(self, arg: tuple, handed: Particles | None) -> tuple[Particles, float, int]:
+    def step(self, arg: tuple, handed: Particles | None, penalised: bool
+             ) -> tuple[Particles, float, int, Any]:
         phys, sp, t, dt, strain, since, strength = arg
         slab = make_slab(self.comm, phys, sp)
         if handed is not None:
             self.part = handed
-        assert self.part is not None
-        part, strain, since = advance(self.comm, slab, phys, sp, self.part, t, dt, strain,
-                                      since, strength)
-        self.part = part
-        return part, strain, since
+        assert self.part is not None and (self.pen is not None or not penalised)
+        out = advance(self.comm, slab, phys, sp, self.part, t, dt, strain, since, strength,
+                      self.pen if penalised else None)
+        self.part = out[0]
+        return out
 
     def maxima(self, arg: tuple, handed: Particles | None) -> tuple[float, float]:
         phys, sp = arg
@@ -134,6 +134,7 @@ class Decomposed:
         self.engine = _Engine(comm)
         self.last: Any = None  # the State this object returned last: the ranks hold it
         self.indices: list[np.ndarray] = []
+        self.pen: Any = None  # the Penalty whose slabs the ranks hold
 
     def _hand_out(self, state: Any, slab: Slab, h: float) -> Particles:
         """Rank 0's share of ``state``, the other ranks' sent (after the command)."""
@@ -147,13 +148,21 @@ class Decomposed:
         slab = make_slab(self.comm, phys, sp)
         held = state is self.last
         with _collective():
-            _bcast(self.comm, "maxima", ((phys, sp), held))
+            _bcast(self.comm, "maxima", ((phys, sp), held, None))
             handed = None if held else self._hand_out(state, slab, phys.h)
             self.last = state  # the ranks hold it now
             return self.engine.maxima((phys, sp), handed)
 
+    def _send_penalty(self, pen: Any, slab: Slab) -> None:
+        """Every rank's extended slab of the solids (rank 0's its own)."""
+        slabs = [Slab(slab.shape, r, slab.ranks, slab.ghosts) for r in range(slab.ranks)]
+        self.engine.pen = self.comm.scatter([slab_penalty(pen, s) for s in slabs], root=0)
+        self.pen = pen
+
     def advance(self, state: Any, phys: Physics, sp: SolverParams, dt: float, gnorm: float,
-                filter_scale: float = 1.0) -> Any:
+                filter_scale: float = 1.0, pen: Any = None) -> Any:
+        """solver.advance, or with ``pen`` penalisation.advance (whose drag, summed over the
+        ranks, is set on pen), of ``state`` over every rank's slab."""
         from ..solver import State, filter_strength
 
         comm = self.comm
@@ -163,11 +172,17 @@ class Decomposed:
         strength = filter_strength(sp, phys, dt * (since + 1), filter_scale)
         held = state is self.last and since == 0
         arg = (phys, sp, state.t, dt, strain, since, strength)
+        # None: no solids; True: the ranks get pen's slabs first; False: they hold them
+        solids = None if pen is None else pen is not self.pen
         with _collective():
-            _bcast(comm, "step", (arg, held))
+            _bcast(comm, "step", (arg, held, solids))
+            if solids:
+                self._send_penalty(pen, slab)
             handed = None if held else self._hand_out(state, slab, phys.h)
-            part, strain, since = self.engine.step(arg, handed)
+            part, strain, since, drag = self.engine.step(arg, handed, pen is not None)
             pieces = comm.gather(part if since > 0 else (part.u, part.m), root=0)
+        if pen is not None:
+            pen.drag = drag
         x, u, m = _assemble(slab, pieces, self.indices, state, since == 0, phys.h)
         new = State(state.t + dt, state.step + 1, x, u, m, strain, since)
         self.last = new
@@ -213,13 +228,15 @@ def serve() -> int:
             cmd, arg = comm.bcast(None, root=0)
             if cmd == "exit":
                 return 0
-            step_arg, held = arg
+            step_arg, held, solids = arg
+            if solids:
+                engine.pen = comm.scatter(None, root=0)
             handed = None if held else comm.scatter(None, root=0)
             if cmd == "maxima":
                 engine.maxima(step_arg, handed)
                 continue
             try:
-                part, _, since = engine.step(step_arg, handed)
+                part, _, since, _ = engine.step(step_arg, handed, solids is not None)
             except Instability:  # every rank saw it (the checks are reductions): rank 0 stops
                 continue
             comm.gather(part if since > 0 else (part.u, part.m), root=0)
@@ -236,8 +253,7 @@ def session(case: Any = None, cp: Any = None, sp: SolverParams | None = None
             ) -> Iterator[None]:
     """Rank 0's run under MPI: its steps shared by every rank, which are released at its
     end, whatever the end. Given the run, refuses (ValueError) before it starts too many
-    ranks for its mesh, and a penalised case on more than one rank (its step is not
-    decomposed). Outside MPI: nothing."""
+    ranks for its mesh (check_run). Outside MPI: nothing."""
     global _active
     if not under_mpi():
         yield

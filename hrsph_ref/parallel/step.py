@@ -1,5 +1,10 @@
-"""One time step of a rank's slab: the serial step (solver.stage_rhs, solver.advance) with
-the scatter folded into the owners and the ghosts filled before the operators and the gathers.
+"""One time step of a rank's slab: the serial step (solver.stage_rhs, solver.advance, and
+for a penalised case penalisation.stage_rhs and penalisation.advance) with the scatter folded
+into the owners and the ghosts filled before the operators and the gathers.
+
+A penalised case's solids (chi, U_o, the body force) do not move: each rank holds them on its
+extended slab, ghosts included (slab_penalty), so the penalty needs no exchange; the momentum
+it removes, the drag, is a sum over the ranks (Allreduce).
 
 The arithmetic on every node is the serial code's; only the order in which a node's
 contributions from two ranks are summed differs (round-off). Every check that can stop the
@@ -78,43 +83,88 @@ def from_nodes(comm: Any, slab: Slab, q: Array) -> Array:
     return mesh
 
 
-def stage_rhs(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Particles):
-    """solver.stage_rhs on the slab."""
+def _check_mass(comm: Any, slab: Slab, mass: Array) -> None:
+    """The mesh mass's checks of solver.stage_rhs over every rank's owned nodes."""
+    mmin = float(slab.owned(mass).min()) if slab.planes else math.inf
+    bad, neg = _flags(comm, 0.0 if math.isfinite(mmin) else 1.0,
+                      -mmin if math.isfinite(mmin) else 0.0)
+    if bad > 0.0:
+        raise _instability("NaN or infinite mass on the mesh")
+    if -neg <= 0.0:
+        raise _instability(f"density went negative on the mesh (min mass {-neg:.3g})")
+
+
+def _at_particles(slab: Slab, xl: Array | None, f: Array, h: float, sp: SolverParams) -> Array:
+    """Extended-slab fields at the particles (local positions xl); None: the particles are
+    the owned nodes, where the interpolation is the identity."""
+    if xl is None:
+        return np.ascontiguousarray(slab.owned(f)).reshape(f.shape[0], -1)
+    return m2p(xl, f, h, sp.kernel, sp.backend)
+
+
+def _stage_mesh(comm: Any, slab: Slab, part: Particles, x: Array, q: Array, identity: bool,
+                h: float, sp: SolverParams) -> tuple[Array | None, Array]:
+    """(local positions, None on the nodes; the checked mesh of q) of a stage."""
+    if identity:
+        mesh, xl = from_nodes(comm, slab, q), None
+    else:
+        xl = slab.local_positions(x, part.shift)
+        _left_slab(comm, slab, xl, h)
+        mesh = scatter(comm, slab, xl, q, h, sp.kernel, sp.backend)
+    _check_mass(comm, slab, mesh[0])
+    return xl, mesh
+
+
+def stage_rhs(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Particles,
+              pen: Any = None):
+    """solver.stage_rhs on the slab, d(x, u)/dt; with ``pen`` (the solids on the extended
+    slab) penalisation.stage_rhs, d(x, u, m)/dt."""
+    from .. import penalisation
+
     h, dim = phys.h, phys.dim
     cell = h**dim
-    m = part.m
     calls = [0]
 
     def rhs(t: float, y: list[Array]) -> list[Array]:
-        x, u = y
+        x, u = y[:2]
+        m = part.m if pen is None else y[2]
         identity = part.on_nodes and calls[0] == 0
         calls[0] += 1
         q = np.concatenate([m[None], m[None] * u])
-        if identity:
-            mesh = from_nodes(comm, slab, q)
-            xl = x
-        else:
-            xl = slab.local_positions(x, part.shift)
-            _left_slab(comm, slab, xl, h)
-            mesh = scatter(comm, slab, xl, q, h, sp.kernel, sp.backend)
-        mass = mesh[0]
-        mmin = float(slab.owned(mass).min()) if slab.planes else math.inf
-        bad, neg = _flags(comm, 0.0 if math.isfinite(mmin) else 1.0,
-                          -mmin if math.isfinite(mmin) else 0.0)
-        if bad > 0.0:
-            raise _instability("NaN or infinite mass on the mesh")
-        if -neg <= 0.0:
-            raise _instability(f"density went negative on the mesh (min mass {-neg:.3g})")
-        rho = mass / cell
+        xl, mesh = _stage_mesh(comm, slab, part, x, q, identity, h, sp)
+        rho = mesh[0] / cell
+        um = mesh[1:] / mesh[0]
         a, _ = acceleration(
-            rho, mesh[1:] / mass, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
+            rho, um, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
             sp.model, sp.cs, sp.backend, sp.fd_order,
         )
-        if identity:
-            return [u, np.ascontiguousarray(slab.owned(a)).reshape(dim, -1)]
-        return [u, m2p(xl, a, h, sp.kernel, sp.backend)]
+        if pen is None:
+            return [u, _at_particles(slab, xl, a, h, sp)]
+        f = _at_particles(slab, xl, penalisation.mesh_rhs_fields(pen, a, um, h, sp), h, sp)
+        return [u, *penalisation.particle_rhs(f, u, m, pen, dim, cell)]
 
     return rhs
+
+
+def slab_penalty(pen: Any, slab: Slab) -> Any:
+    """A Penalty of the whole mesh restricted to the extended slab: chi, U_o and the body
+    force on the slab's planes and its ghosts (the solids do not move: no exchange needed)."""
+    from ..penalisation import Penalty
+
+    force = None if pen.force is None else slab.extended(pen.force)
+    return Penalty(slab.extended(pen.chi), slab.extended(pen.u_o), pen.eta, pen.phi,
+                   pen.porosity, pen.scheme, force)
+
+
+def _relax(slab: Slab, part: Particles, pen: Any, phys: Physics, sp: SolverParams,
+           dt: float) -> tuple[Particles, Array]:
+    """penalisation._penalise on the slab: (particles, the momentum they lost (d,))."""
+    from ..penalisation import penalty_fields, relax_at
+
+    xl = None if part.on_nodes else slab.local_positions(part.x, part.shift)
+    f = _at_particles(slab, xl, penalty_fields(pen), phys.h, sp)
+    u, removed = relax_at(f, part.u, part.m, pen, phys, dt)
+    return Particles(part.x, u, part.m, part.shift, part.on_nodes), removed
 
 
 def remesh(comm: Any, slab: Slab, part: Particles, h: float, sp: SolverParams,
@@ -134,18 +184,39 @@ def remesh(comm: Any, slab: Slab, part: Particles, h: float, sp: SolverParams,
 
 
 def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Particles, t: float,
-            dt: float, strain: float, since: int, strength: float
-            ) -> tuple[Particles, float, int]:
-    """solver.advance on the slab: (particles, strain, steps since the last remesh).
-    ``strain`` is the accumulated strain with this step's included; ``strength`` the
-    filter's if the step remeshes."""
-    rhs = stage_rhs(comm, slab, phys, sp, part)
+            dt: float, strain: float, since: int, strength: float, pen: Any = None
+            ) -> tuple[Particles, float, int, Array | None]:
+    """solver.advance on the slab, or with ``pen`` (slab_penalty) penalisation.advance:
+    (particles, strain, steps since the last remesh, the drag: the momentum the penalty
+    removed per unit time, summed over the ranks; None without pen). ``strain`` is the
+    accumulated strain with this step's included; ``strength`` the filter's if the step
+    remeshes."""
+    from mpi4py import MPI
+
+    split = pen is not None and pen.scheme == "exact"
+    removed = np.zeros(phys.dim)
+    if split:  # Strang: half the penalty before the step, half after
+        part, removed = _relax(slab, part, pen, phys, sp, 0.5 * dt)
+    rhs = stage_rhs(comm, slab, phys, sp, part, pen)
     with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
-        x, u = get_integrator(sp.integrator)([part.x, part.u], t, dt, rhs)
+        if pen is None:
+            x, u = get_integrator(sp.integrator)([part.x, part.u], t, dt, rhs)
+            m = part.m
+        else:
+            x, u, m = get_integrator(sp.integrator)([part.x, part.u, part.m], t, dt, rhs)
     finite = bool(np.isfinite(x).all() and np.isfinite(u).all())
-    if _flags(comm, 0.0 if finite else 1.0)[0] > 0.0:
-        raise _instability("NaN or infinite particle position or velocity")
-    part = Particles(x, u, part.m, part.shift, False)
+    if pen is None:
+        if _flags(comm, 0.0 if finite else 1.0)[0] > 0.0:
+            raise _instability("NaN or infinite particle position or velocity")
+    else:
+        finite = finite and bool(np.isfinite(m).all())
+        mmin = float(m.min()) if m.size else math.inf
+        bad, neg = _flags(comm, 0.0 if finite else 1.0, -mmin if finite else math.inf)
+        if bad > 0.0:
+            raise _instability("NaN or infinite particle position, velocity or mass")
+        if not -neg > 0.0:
+            raise _instability(f"a particle mass went negative (min {-neg:.3g})")
+    part = Particles(x, u, m, part.shift, False)
     _left_slab(comm, slab, slab.local_positions(x, part.shift), phys.h)
     since += 1
     due = since >= sp.remesh_every or (
@@ -158,7 +229,14 @@ def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Partic
         if not -neg > 0.0:
             raise _instability(f"density went negative in remeshing (min mass {-neg:.3g})")
         strain, since = 0.0, 0
-    return part, strain, since
+    if pen is None:
+        return part, strain, since, None
+    if split:
+        part, more = _relax(slab, part, pen, phys, sp, 0.5 * dt)
+        removed = removed + more
+    total = np.empty_like(removed)
+    comm.Allreduce(removed, total, op=MPI.SUM)
+    return part, strain, since, total / dt
 
 
 def gradient_maxima(comm: Any, slab: Slab, phys: Physics, sp: SolverParams,

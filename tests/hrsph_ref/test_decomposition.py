@@ -108,3 +108,24 @@ def test_acceleration_on_filled_slab_is_serial_where_the_gather_reads(fd_order, 
         # one plane further out the periodic wrap of the extended slab shows
         out = g - reach - 2 * fd_order // 2 - 1
         assert np.max(np.abs(a[..., out] - a_serial[..., planes[out]])) > 1e-6
+
+
+def test_extended_slab_of_a_mesh_field_wraps_round_the_periodic_axis():
+    # what each rank holds of a penalised case's solids: its planes and both ghost layers
+    from hrsph_ref.parallel.step import slab_penalty
+    from hrsph_ref.penalisation import Penalty
+
+    n, g = 16, 5
+    chi = np.broadcast_to(np.arange(n) / n, (n, n)).copy()
+    pen = Penalty(chi, np.stack([chi, 1 - chi]), 1e-3, 0.5, True, "exact", np.stack([chi, chi]))
+    for r, (k0, k1) in enumerate(slab_bounds(n, 3)):
+        s = Slab((n, n), r, 3, g)
+        planes = (np.arange(k0 - g, k1 + g) % n) / n
+        local = slab_penalty(pen, s)
+        assert local.chi.shape == s.ext_shape and np.array_equal(local.chi[0], planes)
+        assert np.array_equal(local.u_o[1, 3], 1 - planes)
+        assert np.array_equal(s.owned(local.force)[0], chi[:, k0:k1])
+        assert (local.eta, local.phi, local.porosity, local.scheme) == (1e-3, 0.5, True, "exact")
+    # one rank: the whole axis and its ghosts round it
+    assert np.array_equal(Slab((n,), 0, 1, g).extended(np.arange(n)),
+                          np.arange(-g, n + g) % n)

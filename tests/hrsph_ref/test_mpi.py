@@ -1,7 +1,8 @@
 """The particle solver under mpirun (slab decomposition, hrsph_ref/parallel) against the serial
 code path: 20 steps of the 3-D Taylor-Green vortex at n = 32 on 1, 2 and 3 ranks (3 does not
-divide 32: uneven slabs), the 2-D one with particles off the nodes between remeshings, and a
-run resumed on another rank count."""
+divide 32: uneven slabs), the 2-D one with particles off the nodes between remeshings, a run
+resumed on another rank count, and penalised cases (Poiseuille's wall across the slabs, the
+cylinder with the porosity factor, the explicit penalty) on 1, 2 and 3 ranks."""
 
 from __future__ import annotations
 
@@ -31,6 +32,17 @@ TG3D = ("taylor-green-3d", {"n": 32, "t_end": 0.3}, {})
 # Remeshed every third step: particles start steps off the nodes and are handed out again.
 TG2D = ("taylor-green-2d", {"n": 32, "t_end": 0.05}, {"remesh_every": 3, "kernel": "m6"})
 
+
+# Penalised, 20 steps at n = 16 (slabs of 6, 5 and 5 planes on 3 ranks): the wall across the
+# middle of the split axis (y), the drag summed over the ranks.
+POISEUILLE = ("poiseuille", {"n": 16, "start": "parabola", "t_end": 0.1}, {})
+# The porosity factor (particle masses change in the step) with particles off the nodes
+# between remeshings (the penalty and the mass rate interpolated to them).
+CYLINDER = ("cylinder", {"n": 16, "porosity": "on", "t_end": 0.01}, {"remesh_every": 2})
+# The penalty inside RK3 (explicit), at a fixed dt below its limit 2.51 eta rho.
+EXPLICIT = ("poiseuille", {"n": 16, "penalty_scheme": "explicit", "t_end": 0.008},
+            {"dt": 0.0004})
+PENALISED = {"poiseuille": POISEUILLE, "cylinder": CYLINDER, "explicit": EXPLICIT}
 
 ERRORS = ("history/linf", "history/l2")
 
@@ -79,10 +91,14 @@ def assert_same_run(a: Path, b: Path, rel: float = 1e-12) -> None:
         x, y = ca[k], cb[k]
         assert np.array_equal(np.isnan(x), np.isnan(y)), k
         ok = ~np.isnan(x)
+        if not ok.any():
+            continue
         # momentum is round-off about zero (relative to the mass times the velocity scale 1),
         # the 2-D errors are differences of velocities of order 1: relative to that
+        # the drag likewise: relative to its largest component (the other is round-off)
         scale = (ca["history/mass"][0] if "momentum" in k else 1.0 if k in ERRORS
-                 else np.abs(x[ok]).max())
+                 else max(np.nanmax(np.abs(ca[d])) for d in history if "drag_" in d)
+                 if "drag_" in k else np.abs(x[ok]).max())
         assert np.abs(y[ok] - x[ok]).max() <= rel * scale, k
     for k in ("x", "u", "m"):
         assert np.abs(cb[k] - ca[k]).max() <= 1e-10 * np.abs(ca[k]).max(), k
@@ -173,11 +189,23 @@ def test_halo_volume_per_step_is_the_model(tmp_path):
         assert row["sent"] == row["model"] == 7 * 2 * 5 * 16 * 16 * 4 * 8
 
 
-def test_penalised_case_is_refused_on_two_ranks(tmp_path):
-    r = mpirun(2, ("poiseuille", {"n": 16}, {}), tmp_path / "run")
-    assert r.returncode == 2
-    assert "poiseuille is a penalised case" in r.stderr
-    assert not (tmp_path / "run").exists()
+@pytest.fixture(scope="module")
+def serial_penalised(tmp_path_factory):
+    root = tmp_path_factory.mktemp("serial_penalised")
+    for name, spec in PENALISED.items():
+        serial_run(spec, root / name)
+    return root
+
+
+@pytest.mark.parametrize("name,ranks", [("poiseuille", 1), ("poiseuille", 2),
+                                        ("poiseuille", 3), ("cylinder", 3), ("explicit", 2)])
+def test_penalised_history_is_the_serial_one(serial_penalised, tmp_path, name, ranks):
+    r = mpirun(ranks, PENALISED[name], tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(serial_penalised / name, tmp_path / "run")
+    if name != "explicit":  # (the split scheme's removed momentum: none in RK3)
+        drag = np.load(tmp_path / "run/checkpoint.npz")["history/drag_x"]
+        assert np.nanmax(np.abs(drag)) > 0.1  # the solid holds the flow back: a drag to compare
 
 
 # The time step's maxima over 3 ranks' slabs (16^3: 5 ghost planes at order 2, slabs of 6, 5, 5)
