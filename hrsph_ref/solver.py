@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from outdirs import interrupts
+
 from . import diagnostics, output, process, rundir
 from . import operators as op
 from . import timestep as ts
@@ -213,9 +215,11 @@ class Run:
     remeshes: int = 0
 
     def record(self, row: dict[str, Any]) -> None:
-        n = len(next(iter(self.history.values()), []))
-        for k, v in row.items():
-            self.history.setdefault(k, [math.nan] * n).append(v)
+        # whole or not at all: a signal between two appends left columns of unequal length
+        with interrupts.deferred():
+            n = len(next(iter(self.history.values()), []))
+            for k, v in row.items():
+                self.history.setdefault(k, [math.nan] * n).append(v)
 
     def columns(self) -> dict[str, Array]:
         return {k: np.asarray(v) for k, v in self.history.items()}

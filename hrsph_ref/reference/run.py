@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
+from outdirs import interrupts
+
 from .. import output, process, rundir
 from ..cases.base import Case, Snapshot, run_verdict
 from ..params import MIN_N, check_positive, check_range
@@ -224,9 +226,10 @@ def _integrate(case: Case, cp: Any, rp: ReferenceParams, phys: Any, t_end: float
         row.update(case.record(cp, phys, snap))
         if "enstrophy" in row:
             row["enstrophy"] = num.enstrophy_mean(uh)
-        n0 = len(history.get("t", []))
-        for key, v in row.items():
-            history.setdefault(key, [math.nan] * n0).append(v)
+        with interrupts.deferred():  # whole or not at all: the columns stay of equal length
+            n0 = len(history.get("t", []))
+            for key, v in row.items():
+                history.setdefault(key, [math.nan] * n0).append(v)
         return row
 
     t, step, status, reason = 0.0, 0, "completed", ""
