@@ -140,17 +140,19 @@ def _parent(pid: int) -> int | None:
 
 @pytest.mark.slow
 def test_sigterm_to_the_ranks_stops_with_a_checkpoint_that_resumes_on_other_rank_counts(
-        tmp_path):
+        serial, tmp_path):
     # A 2-rank run stopped by SIGTERM to its ranks (rank 0 writes checkpoint and summary, the
-    # others wait for it), resumed on 3 ranks: the serial straight run's history.
+    # others wait for it), resumed on 3 ranks: the serial straight run (the module's 20 steps).
     import signal
     import time
 
-    args = ["--n", "32", "--re", "1600", "--t-end", "2.0", "--dt", "0.02"]
     out = tmp_path / "run"
-    env = dict(mpi_env(), OMPI_MCA_odls_base_sigkill_timeout="120")
+    # Rank 0 exits (143) only after its files are written, and the others have exited 0 by
+    # then; mpirun then still waits about twice odls_base_sigkill_timeout before it returns,
+    # with no process left (at 120 s: 4 min of this test for nothing).
+    env = dict(mpi_env(), OMPI_MCA_odls_base_sigkill_timeout="1")
     cmd = [MPIRUN, "-np", "2", "--oversubscribe", sys.executable, "-m", "hrsph_ref",
-           "reference", "taylor-green-3d", *args, "--threads", "1", "--out", str(out)]
+           "reference", "taylor-green-3d", *ARGS, "--threads", "1", "--out", str(out)]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     deadline = time.monotonic() + 600
     # rank 0 marks the run from its start, its handlers set: a signal from then on is the
@@ -164,23 +166,14 @@ def test_sigterm_to_the_ranks_stops_with_a_checkpoint_that_resumes_on_other_rank
     assert len(ranks) == 2
     for pid in ranks:
         os.kill(pid, signal.SIGTERM)
-    p.communicate(timeout=600)
+    _, err = p.communicate(timeout=600)
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
-    assert s["steps"] < 100
-    r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-m",
-                        "hrsph_ref", "reference", "taylor-green-3d", *args, "--quiet",
-                        "--threads", "1", "--resume", "--out", str(out)],
-                       capture_output=True, text=True, env=mpi_env(), timeout=900)
+    assert s["status"] == "interrupted" and s["reason"] == "interrupted by SIGTERM", err[-3000:]
+    assert s["steps"] < 20
+    r = mpirun_reference(3, out, "--resume")
     assert r.returncode == 0, r.stderr[-3000:]
-    case = get_case("taylor-green-3d")
-    straight = run_reference(case, case.params(n=32, re=1600.0, t_end=2.0),
-                             ReferenceParams(dt=0.02), tmp_path / "serial", progress=False)
-    done = json.loads((out / "summary.json").read_text())
-    assert done["status"] == "completed" and done["steps"] == straight["steps"] == 100
-    a, b = np.load(tmp_path / "serial/checkpoint.npz"), np.load(out / "checkpoint.npz")
-    for k in ("history/kinetic_energy", "history/enstrophy", "uh"):
-        assert np.abs(b[k] - a[k]).max() <= 1e-12 * np.abs(a[k]).max(), k
+    # the straight run's history, state, time series and summary, to 1e-12
+    assert_same_run(serial / "none", out)
 
 
 def test_mpirun_2d_reference_is_the_serial_run(tmp_path):
