@@ -144,7 +144,8 @@ class Slab:
     def owned_indices(self) -> Array:
         """Global particle indices (C order of the mesh) of the owned nodes."""
         k0, k1 = self.bounds
-        return np.arange(int(np.prod(self.shape))).reshape(self.shape)[..., k0:k1].ravel()
+        lead = np.arange(int(np.prod(self.shape[:-1])), dtype=np.int64)[:, None]
+        return (lead * self.shape[-1] + np.arange(k0, k1)[None, :]).ravel()
 
     def nearest_owner(self, z: Array, h: float) -> Array:
         """The rank owning each particle's nearest node plane."""

@@ -5,10 +5,12 @@ records, checkpoints and files: solver.run); its steps go through ``Decomposed.a
 which has every rank, rank 0 included, step its slab (step.py) and gathers the new particles
 to rank 0. So the time step, the records and the files are the serial code's on the same
 arrays, a checkpoint is the serial one (a run resumes on any rank count, serial included),
-and the ranks > 0 (``serve``) keep their slab's particles from one step to the next: after a
-remesh every particle sits on a node of its own slab, so the next step needs no exchange of
-particles. Particles that were not remeshed (``remesh_every`` > 1) are handed out again by
-rank 0 at the next step, each to the owner of its nearest node. A penalised case's step
+and every rank keeps its particles from one step to the next: after a remesh every particle
+sits on a node of its own slab, and particles that were not remeshed (``remesh_every`` > 1)
+move to the neighbour owning their nearest node (step.migrate), as rank 0 reckons from the
+gathered state (step.owners) to put them back in order. Rank 0 hands particles out only to
+ranks that do not hold them (the first step, a resumed run). The gather itself is for the
+records, which rank 0 takes after every step. A penalised case's step
 (penalisation.advance) comes here with its Penalty: at the first step rank 0 sends every rank
 its extended slab of the solids, which the ranks keep for the run, and the drag, summed over
 the ranks, is set on rank 0's Penalty for the records.
@@ -30,7 +32,7 @@ from .. import process
 from ..interpolation import node_positions
 from ..params import Physics, SolverParams
 from .decomposition import Slab, check_ranks, ghost_width
-from .step import Particles, advance, gradient_maxima, slab_penalty
+from .step import Particles, advance, gradient_maxima, migrate, owners, slab_penalty
 
 # Set by the launchers for each rank: Open MPI's mpirun, PMI(x) of srun and MPICH.
 LAUNCHER_VARS = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE")
@@ -88,6 +90,8 @@ class _Engine:
         if handed is not None:
             self.part = handed
         assert self.part is not None and (self.pen is not None or not penalised)
+        if handed is None and not self.part.on_nodes:  # kept from the last step
+            self.part = migrate(self.comm, slab, self.part, phys.h)
         out = advance(self.comm, slab, phys, sp, self.part, t, dt, strain, since, strength,
                       self.pen if penalised else None)
         self.part = out[0]
@@ -117,12 +121,13 @@ def _hand_out(slab: Slab, x: np.ndarray, u: np.ndarray, m: np.ndarray, h: float,
     """Per rank: (indices, Particles) of the particles it owns (the owned nodes in C order
     when they sit on the nodes, else those whose nearest node is on its slab)."""
     out = []
-    owner = None if on_nodes else slab.nearest_owner(x[-1], h)
+    owned = None if on_nodes else owners(slab, x, h)
     for r in range(slab.ranks):
         s = Slab(slab.shape, r, slab.ranks, slab.ghosts)
-        idx = s.owned_indices() if on_nodes else np.flatnonzero(owner == r)
+        idx = s.owned_indices() if owned is None else owned[r]
         xr = x[:, idx]
-        out.append((idx, Particles(xr, u[:, idx], m[idx], s.shifts(xr[-1], h), on_nodes)))
+        out.append((idx, Particles(xr, u[:, idx], m[idx], s.shifts(xr[-1], h), on_nodes,
+                                   None if on_nodes else idx)))
     return out
 
 
@@ -170,7 +175,9 @@ class Decomposed:
         strain = state.strain + dt * gnorm
         since = state.since_remesh
         strength = filter_strength(sp, phys, dt * (since + 1), filter_scale)
-        held = state is self.last and since == 0
+        held = state is self.last  # the ranks keep it; off the nodes they migrate it
+        if held and since > 0:  # which rank steps which particle: as they migrate them
+            self.indices = owners(slab, state.x, phys.h)
         arg = (phys, sp, state.t, dt, strain, since, strength)
         # None: no solids; True: the ranks get pen's slabs first; False: they hold them
         solids = None if pen is None else pen is not self.pen
@@ -180,7 +187,8 @@ class Decomposed:
                 self._send_penalty(pen, slab)
             handed = None if held else self._hand_out(state, slab, phys.h)
             part, strain, since, drag = self.engine.step(arg, handed, pen is not None)
-            pieces = comm.gather(part if since > 0 else (part.u, part.m), root=0)
+            pieces = comm.gather((part.x, part.u, part.m) if since > 0 else (part.u, part.m),
+                                 root=0)
         if pen is not None:
             pen.drag = drag
         x, u, m = _assemble(slab, pieces, self.indices, state, since == 0, phys.h)
@@ -203,8 +211,8 @@ def _assemble(slab: Slab, pieces: list, indices: list[np.ndarray], state: Any,
             m[..., k0:k1] = mr.reshape(s.owned_shape)
         return node_positions(shape, h), u.reshape(dim, -1), m.reshape(-1)
     x, u, m = np.empty_like(state.x), np.empty_like(state.u), np.empty_like(state.m)
-    for idx, p in zip(indices, pieces, strict=True):
-        x[:, idx], u[:, idx], m[idx] = p.x, p.u, p.m
+    for idx, (xr, ur, mr) in zip(indices, pieces, strict=True):
+        x[:, idx], u[:, idx], m[idx] = xr, ur, mr
     return x, u, m
 
 
@@ -239,7 +247,7 @@ def serve() -> int:
                 part, _, since, _ = engine.step(step_arg, handed, solids is not None)
             except Instability:  # every rank saw it (the checks are reductions): rank 0 stops
                 continue
-            comm.gather(part if since > 0 else (part.u, part.m), root=0)
+            comm.gather((part.x, part.u, part.m) if since > 0 else (part.u, part.m), root=0)
     except Exception:  # a rank that failed would leave the others waiting: end them all
         import traceback
 

@@ -13,6 +13,7 @@ run is a reduction over the ranks, so all ranks stop at the same point with the 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -35,13 +36,50 @@ Array = NDArray[np.float64]
 @dataclass
 class Particles:
     """A rank's particles, in global coordinates; ``shift`` brings each into the extended
-    slab (Slab.shifts). ``on_nodes``: they are the owned nodes, in C order."""
+    slab (Slab.shifts). ``on_nodes``: they are the owned nodes, in C order. ``idx``: their
+    global indices (the serial order), ascending; None if they sat on the owned nodes at the
+    start of the step (Slab.owned_indices)."""
 
     x: Array
     u: Array
     m: Array
     shift: Array
     on_nodes: bool
+    idx: Array | None = None
+
+    def take(self, keep: Array) -> tuple[Array, Array, Array, Array]:
+        assert self.idx is not None
+        return self.x[:, keep], self.u[:, keep], self.m[keep], self.idx[keep]
+
+
+def owners(slab: Slab, x: Array, h: float) -> list[Array]:
+    """Per rank: the ascending indices of the particles x (d, N) whose nearest node is on
+    its slab, the particles it steps from there."""
+    owner = slab.nearest_owner(x[-1], h)
+    return [np.flatnonzero(owner == r) for r in range(slab.ranks)]
+
+
+def migrate(comm: Any, slab: Slab, part: Particles, h: float) -> Particles:
+    """Particles off the nodes after a step, each to the rank owning its nearest node (this
+    one or a neighbour: a particle moves less than a cell in a step), in ascending global
+    index, with their shifts: what owners() hands each rank, without rank 0."""
+    if part.idx is None:
+        part = dataclasses.replace(part, idx=slab.owned_indices())
+    owner = slab.nearest_owner(part.x[-1], h)
+    stay = owner == slab.rank
+    left = ~stay & (owner == slab.left)
+    right = ~stay & ~left & (owner == slab.right)
+    # within 1.5 cells of the slab (checked in the step), thinner than a slab: a neighbour's
+    assert (stay | left | right).all()
+    pieces = [part.take(stay),
+              comm.sendrecv(part.take(left), dest=slab.left, sendtag=21, source=slab.right,
+                            recvtag=21),
+              comm.sendrecv(part.take(right), dest=slab.right, sendtag=22, source=slab.left,
+                            recvtag=22)]
+    x, u, m, idx = (np.concatenate([p[i] for p in pieces], axis=-1) for i in range(4))
+    order = np.argsort(idx, kind="stable")
+    x = x[:, order]
+    return Particles(x, u[:, order], m[order], slab.shifts(x[-1], h), False, idx[order])
 
 
 def _flags(comm: Any, *values: float) -> Array:
@@ -164,7 +202,7 @@ def _relax(slab: Slab, part: Particles, pen: Any, phys: Physics, sp: SolverParam
     xl = None if part.on_nodes else slab.local_positions(part.x, part.shift)
     f = _at_particles(slab, xl, penalty_fields(pen), phys.h, sp)
     u, removed = relax_at(f, part.u, part.m, pen, phys, dt)
-    return Particles(part.x, u, part.m, part.shift, part.on_nodes), removed
+    return dataclasses.replace(part, u=u), removed
 
 
 def remesh(comm: Any, slab: Slab, part: Particles, h: float, sp: SolverParams,
@@ -216,7 +254,7 @@ def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Partic
             raise _instability("NaN or infinite particle position, velocity or mass")
         if not -neg > 0.0:
             raise _instability(f"a particle mass went negative (min {-neg:.3g})")
-    part = Particles(x, u, m, part.shift, False)
+    part = Particles(x, u, m, part.shift, False, part.idx)
     _left_slab(comm, slab, slab.local_positions(x, part.shift), phys.h)
     since += 1
     due = since >= sp.remesh_every or (

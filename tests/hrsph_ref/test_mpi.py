@@ -29,7 +29,7 @@ pytestmark = pytest.mark.skipif(MISSING is not None, reason=str(MISSING))
 
 # The acoustic step binds: t_end 0.3 is 20 steps at n = 32 in 3-D, 0.05 in 2-D (c = 10).
 TG3D = ("taylor-green-3d", {"n": 32, "t_end": 0.3}, {})
-# Remeshed every third step: particles start steps off the nodes and are handed out again.
+# Remeshed every third step: particles start steps off the nodes and move between the ranks.
 TG2D = ("taylor-green-2d", {"n": 32, "t_end": 0.05}, {"remesh_every": 3, "kernel": "m6"})
 
 
@@ -116,7 +116,7 @@ def test_3d_energy_history_is_the_serial_one(serial, tmp_path, ranks):
     assert_same_run(serial / "3d", tmp_path / "run")
 
 
-def test_2d_off_node_particles_are_handed_out_again(serial, tmp_path):
+def test_2d_off_node_particles_move_between_ranks(serial, tmp_path):
     r = mpirun(3, TG2D, tmp_path / "run")
     assert r.returncode == 0, r.stderr
     assert_same_run(serial / "2d", tmp_path / "run")
@@ -187,6 +187,58 @@ def test_halo_volume_per_step_is_the_model(tmp_path):
     # 16^3 on 3 ranks, M'4 at order 2: 5 ghost planes of 16 x 16 nodes, 4 fields, 7 exchanges
     for row in rows:
         assert row["sent"] == row["model"] == 7 * 2 * 5 * 16 * 16 * 4 * 8
+
+
+# A run remeshed every third step on 3 ranks with rank 0's scatters and the ranks' particle
+# migrations counted: the particles stay on the ranks between steps.
+KEPT_SCRIPT = """
+import json, tempfile
+from mpi4py import MPI
+from hrsph_ref import solver
+from hrsph_ref.cases import get_case
+from hrsph_ref.params import SolverParams
+from hrsph_ref.parallel import session
+
+class Counting:
+    def __init__(self, comm):
+        self.comm, self.calls = comm, {"scatter": 0, "sendrecv": 0}
+    def scatter(self, *a, **k):
+        self.calls["scatter"] += 1
+        return self.comm.scatter(*a, **k)
+    def sendrecv(self, *a, **k):
+        self.calls["sendrecv"] += 1
+        return self.comm.sendrecv(*a, **k)
+    def __getattr__(self, name):
+        return getattr(self.comm, name)
+
+comm = Counting(MPI.COMM_WORLD)
+session._comm = lambda: comm
+case = get_case("taylor-green-2d")
+cp, sp = case.params(n=32, t_end=0.05), SolverParams(remesh_every=3)
+s = None
+if MPI.COMM_WORLD.Get_rank() > 0:
+    session.serve()
+else:
+    with tempfile.TemporaryDirectory() as tmp, session.session(case, cp, sp):
+        s = solver.run(case, cp, sp, tmp + "/run", progress=False)
+rows = MPI.COMM_WORLD.gather(comm.calls)
+if s is not None:
+    print(json.dumps({"steps": s["steps"], "remeshes": s["remeshes"], "calls": rows}))
+"""
+
+
+def test_particles_stay_on_their_ranks_between_steps():
+    r = subprocess.run([MPIRUN, "-np", "3", "--oversubscribe", sys.executable, "-c",
+                        KEPT_SCRIPT], capture_output=True, text=True, env=mpi_env(),
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(next(line for line in r.stdout.splitlines() if line.startswith("{")))
+    assert out["steps"] == 20 and out["remeshes"] == 6
+    # rank 0 handed the particles out once, for the first step's time step; the steps that
+    # start off the nodes (20 less the first and the 6 after a remesh: 13) move particles
+    # between neighbours, two exchanges each
+    assert out["calls"][0]["scatter"] == 1
+    assert [c["sendrecv"] for c in out["calls"]] == [2 * 13] * 3
 
 
 @pytest.fixture(scope="module")
