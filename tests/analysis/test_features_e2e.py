@@ -9,32 +9,19 @@ import math
 import numpy as np
 import pytest
 
-from analysis.__main__ import main
 from analysis.walls import read_wall_stats
-from foamcases.dictionaries import write_case
-from foamcases.runner import run_case
-from foamcases.spec import CaseSpec
+from tests.analysis.conftest import PLANE_SERIES_T
 
 pytestmark = pytest.mark.openfoam
-
-PLANE_SERIES_T = 0.002
+# the session's tiny cases (tests/analysis/conftest.py) these tests measure: the one with the
+# extra samples, and the one at 50 % open without them
+CASES = ("a100", "a50")
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    root = tmp_path_factory.mktemp("feat")
-    cases = []
-    for name, opening, extra in (("w100", 1.0, {"wall_stats": True,
-                                                "plane_series_T": PLANE_SERIES_T}),
-                                 ("b50", 0.5, {})):
-        spec = CaseSpec(model="OEM", opening=opening, T_1=0.02, T_2=0.06, write_interval_T=0.03,
-                        mesh="tiny", **extra)
-        case = write_case(spec, root / name)
-        run_case(case, progress=False, log_fn=lambda s: None)
-        cases.append(case)
-    out = root / "report"
-    assert main(["report", *map(str, cases), "--out", str(out)]) == 0
-    return cases, out, json.loads((out / "summary.json").read_text())
+def report(tiny_report):
+    cases, out, summary = tiny_report
+    return ([c for c in cases if c.name in CASES], out, {k: summary[k] for k in CASES})
 
 
 def test_recirculation_total_is_openfoams_volume_of_reversed_cells(report):
@@ -60,7 +47,7 @@ def test_recirculation_total_is_openfoams_volume_of_reversed_cells(report):
         assert listed == pytest.approx(rc["total_volume"], rel=1e-9)
         for z in rc["zones"]:
             assert z["z_min"] <= z["z_centroid"] <= z["z_max"] and z["volume"] > 0
-    kinds = {z["kind"] for z in summary["b50"]["recirculation"]["zones"]}
+    kinds = {z["kind"] for z in summary["a50"]["recirculation"]["zones"]}
     assert kinds <= {"toroidal", "liner", "central", "piston_step", "piston_top", "port",
                      "head", "exhaust", "cylinder"}
 
@@ -93,10 +80,10 @@ def test_wall_stats_agree_with_the_yplus_function_objects_own_log(report):
         assert float(y.min()) == pytest.approx(y_min, rel=1e-6)
         assert p.yplus_max == pytest.approx(y_max, rel=1e-6)
         assert float(y.mean()) == pytest.approx(y_avg, rel=1e-5)  # the log's mean: by face
-    s = summary["w100"]["wall_stats"]
+    s = summary["a100"]["wall_stats"]
     assert s["source"] == "time means from T_1"
     assert s["all_walls"]["faces"] == sum(p["faces"] for p in s["patches"].values())
-    b = summary["b50"]
+    b = summary["a50"]
     assert b["wall_stats"] is None and "wall-stats" in b["notes"]["wall_stats"]
 
 
@@ -112,7 +99,7 @@ def test_boundary_layer_rows_are_numbers_or_reasons(report):
     for head in ("## Recirculation zones", "## Streamline rotation", "## Liner boundary layer",
                  "## Wall shear stress and y+"):
         assert head in md
-    assert "null (not written)" in md  # b50's wall statistics
+    assert "null (not written)" in md  # a50's wall statistics
     assert (out / "wall_layer.png").stat().st_size > 10_000
 
 
@@ -124,7 +111,7 @@ def test_plane_series_pod_and_core_motion(report):
 
     cases, out, summary = report
     case = cases[0]
-    s = summary["w100"]
+    s = summary["a100"]
     folders = sorted((case / "postProcessing/planeSeries").iterdir(), key=lambda d: float(d.name))
     spec = json.loads((case / "case.json").read_text())["spec"]
     # written from T_1 to T_2 every PLANE_SERIES_T (at the first step past each multiple)
@@ -138,7 +125,7 @@ def test_plane_series_pod_and_core_motion(report):
                                                                       rel=1e-6)
         assert s["pod"][name]["samples"] == len(folders)
         w = s["vortex_core_motion"][name]
-        xy = np.loadtxt(out / f"w100_vortex_centre_{name}.csv", delimiter=",", skiprows=1)
+        xy = np.loadtxt(out / f"a100_vortex_centre_{name}.csv", delimiter=",", skiprows=1)
         assert w["samples"] == xy.shape[0] == len(folders)
         d = np.hypot(xy[:, 1] - xy[:, 1].mean(), xy[:, 2] - xy[:, 2].mean())
         assert w["rms_radius"] == pytest.approx(np.sqrt(np.mean(d**2)), rel=1e-5)
@@ -146,7 +133,7 @@ def test_plane_series_pod_and_core_motion(report):
         dt = float(np.median(np.diff(xy[:, 0])))
         n_grid = round((xy[-1, 0] - xy[0, 0]) / dt) + 1
         assert w["St_resolution"] == pytest.approx(2.0 / (max(n_grid // 2, 8) * dt), rel=1e-3)
-    assert summary["b50"]["pod"] is None and "plane-series" in summary["b50"]["notes"]["pod"]
+    assert summary["a50"]["pod"] is None and "plane-series" in summary["a50"]["notes"]["pod"]
 
 
 def test_resolution_against_openfoams_own_fields(report):
@@ -187,10 +174,10 @@ def test_resolution_against_openfoams_own_fields(report):
             u[win].mean(axis=0)), rel=1e-9)
 
 
-def test_every_feature_is_a_record_or_null_with_its_reason(report):
+def test_every_feature_is_a_record_or_null_with_its_reason(tiny_report):
     from analysis.features import KEYS, PLANE_KEYS
 
-    _, _, summary = report
+    _, _, summary = tiny_report  # every case of the report, the decomposed one included
     for name, s in summary.items():
         for key in KEYS + PLANE_KEYS:
             assert s[key] is not None or s["notes"].get(key), (name, key)

@@ -4,16 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 
 import numpy as np
 import pytest
 
-from analysis.__main__ import main
 from analysis.readers import read_plane
-from foamcases.dictionaries import write_case
-from foamcases.runner import run_case
-from foamcases.spec import CaseSpec, Resolution
 
 pytestmark = pytest.mark.openfoam
 
@@ -24,25 +19,9 @@ KEYS = ("opening", "model", "cells", "Re", "S_d", "planes_z_over_R", "swirl_numb
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    root = tmp_path_factory.mktemp("rep")
-    cases = []
-    small = Resolution(5, 2, 3, 2, 1, 4, 28, 9)  # a coarser copy of a100
-    for name, opening, extra in (("a100", 1.0, {"mesh": "tiny"}), ("a50", 0.5, {"mesh": "tiny"}),
-                                 ("p100", 1.0, {"mesh": "tiny", "np": 2}),
-                                 ("s100", 1.0, {"resolution": small})):
-        spec = CaseSpec(model="OEM", opening=opening, T_1=0.02, T_2=0.06,
-                        write_interval_T=0.03, **extra)
-        case = write_case(spec, root / name)
-        run_case(case, progress=False, log_fn=lambda s: None)
-        cases.append(case)
-    # p100 as a parallel run left decomposed: drop its reconstructed times.
-    for d in (root / "p100").iterdir():
-        if d.is_dir() and d.name.replace(".", "").isdigit() and float(d.name) > 0:
-            shutil.rmtree(d)
-    out = root / "report"
-    assert main(["report", *map(str, cases), "--out", str(out)]) == 0
-    return cases, out, json.loads((out / "summary.json").read_text())
+def report(tiny_report):
+    """The session's four tiny cases and their report (tests/analysis/conftest.py)."""
+    return tiny_report
 
 
 def _walk(obj, path=""):
