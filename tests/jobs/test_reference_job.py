@@ -17,7 +17,7 @@ import pytest
 from hrsph_ref import job
 from hrsph_ref.cases import get_case
 from hrsph_ref.reference.run import ReferenceParams, run_reference
-from tests.slurmcluster import missing, private_slurm
+from tests.slurmcluster import missing
 
 ROOT = Path(__file__).resolve().parents[2]
 NO_MPI = None if importlib.util.find_spec("mpi4py_fft") else "mpi4py-fft is not installed"
@@ -32,14 +32,13 @@ def write_job(out: Path, ranks: int, *extra: str) -> subprocess.CompletedProcess
 
 
 @pytest.mark.skipif((missing() or NO_MPI) is not None, reason=str(missing() or NO_MPI))
-def test_reference_job_runs_under_sbatch_to_the_serial_result(tmp_path):
+def test_reference_job_runs_under_sbatch_to_the_serial_result(slurm, tmp_path):
     r = write_job(tmp_path / "job", 2)
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "job/job.slurm").read_text()
     assert "#SBATCH --ntasks=2" in text and 'mpirun -np "$NTASKS"' in text
-    with private_slurm(tmp_path / "slurm") as slurm:
-        jid = slurm.sbatch(tmp_path / "job/job.slurm", tmp_path / "job")
-        slurm.wait(jid, timeout=600)
+    jid = slurm.sbatch(tmp_path / "job/job.slurm", tmp_path / "job")
+    slurm.wait(jid, timeout=600)
     log = (tmp_path / "job" / f"slurm-{jid}.out").read_text()
     s = json.loads((tmp_path / "job/run/summary.json").read_text())
     assert s["status"] == "completed", log[-3000:]
@@ -54,9 +53,8 @@ def test_reference_job_runs_under_sbatch_to_the_serial_result(tmp_path):
         assert np.abs(b[k] - a[k]).max() <= 1e-12 * np.abs(a[k]).max(), k
     assert s["E_k_end"] == pytest.approx(ser["E_k_end"], rel=1e-12)
     # a resubmitted job continues the finished run (--resume), it does not refuse its --out
-    with private_slurm(tmp_path / "slurm2") as slurm:
-        jid = slurm.sbatch(tmp_path / "job/job.slurm", tmp_path / "job")
-        slurm.wait(jid, timeout=600)
+    jid = slurm.sbatch(tmp_path / "job/job.slurm", tmp_path / "job")
+    slurm.wait(jid, timeout=600)
     again = json.loads((tmp_path / "job/run/summary.json").read_text())
     assert again["status"] == "completed" and again["steps"] == 5
 

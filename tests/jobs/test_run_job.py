@@ -23,7 +23,7 @@ from hrsph_ref.interpolation import PARALLEL_MIN_PARTICLES
 from hrsph_ref.params import SolverParams
 from hrsph_ref.resources import BYTES_PER_PARTICLE
 from tests.hrsph_ref.test_mpi import assert_same_run
-from tests.slurmcluster import missing, private_slurm
+from tests.slurmcluster import missing
 
 ROOT = Path(__file__).resolve().parents[2]
 NO_MPI = None if importlib.util.find_spec("mpi4py") else "mpi4py is not installed"
@@ -38,16 +38,15 @@ def write_job(out: Path, *extra: str, ranks: int = 2, case: str = CASE,
 
 
 @pytest.mark.skipif((missing() or NO_MPI) is not None, reason=str(missing() or NO_MPI))
-def test_run_job_runs_under_sbatch_to_the_serial_result(tmp_path):
+def test_run_job_runs_under_sbatch_to_the_serial_result(slurm, tmp_path):
     r = subprocess.run([sys.executable, "-m", "hrsph_ref",
                         *write_job(tmp_path / "job")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "job/job.slurm").read_text()
     assert "#SBATCH --ntasks=2" in text and 'mpirun -np "$NTASKS"' in text
     assert "OMPI_ALLOW_RUN_AS_ROOT=1" in text
-    with private_slurm(tmp_path / "slurm") as slurm:
-        jid = slurm.sbatch(tmp_path / "job/job.slurm", tmp_path / "job")
-        slurm.wait(jid, timeout=600)
+    jid = slurm.sbatch(tmp_path / "job/job.slurm", tmp_path / "job")
+    slurm.wait(jid, timeout=600)
     log = (tmp_path / "job" / f"slurm-{jid}.out").read_text()
     s = json.loads((tmp_path / "job/run/summary.json").read_text())
     assert s["status"] == "completed", log[-3000:]

@@ -11,16 +11,10 @@ import pytest
 
 from foamcases.dictionaries import write_case
 from foamcases.spec import CaseSpec
-from tests.slurmcluster import missing, private_slurm
+from tests.slurmcluster import missing
 
 pytestmark = [pytest.mark.openfoam,
               pytest.mark.skipif(missing() is not None, reason=str(missing()))]
-
-
-@pytest.fixture(scope="module")
-def slurm(tmp_path_factory):
-    with private_slurm(tmp_path_factory.mktemp("slurm")) as s:
-        yield s
 
 
 def test_foamcases_job_runs_to_its_end_time_under_sbatch(slurm, tmp_path):
