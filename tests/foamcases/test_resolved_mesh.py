@@ -20,8 +20,10 @@ from foamcases.spec import PLANES_Z_OVER_R, RESOLVED_PRESETS, CaseSpec
 
 pytestmark = pytest.mark.openfoam
 
-# 111 steps of res1 at its start time step, fields written at t = 0.3 and 0.6.
-SHORT = {"mesh": "res1", "model": "LDOEM", "T_1": 0.02, "T_2": 0.06, "write_interval_T": 0.03}
+# 19 steps of res1 at its start time step, fields written at t = 0.1: what is checked is the
+# mesh and continuity, which every step of the incompressible solver keeps (the plane fluxes
+# equal the inflow to 1e-6 here, as after 111 steps).
+SHORT = {"mesh": "res1", "model": "LDOEM", "T_1": 0.0, "T_2": 0.01, "write_interval_T": 0.01}
 CASES = {"open100": {"opening": 1.0}, "open50_np2": {"opening": 0.5, "np": 2}}
 
 
