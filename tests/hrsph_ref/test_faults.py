@@ -138,17 +138,20 @@ def test_sigkill_leaves_a_running_summary_and_a_stale_lock_that_resume_takes_ove
     assert not lock.exists()
 
 
-def test_a_second_run_into_the_same_out_is_refused_while_the_first_lives(tmp_path):
+def test_a_second_run_into_the_same_out_is_refused_while_the_first_lives(tmp_path, capsys):
+    from hrsph_ref.__main__ import main
+
     out = tmp_path / "run"
     first = start(RUN, out)
     wait_for_steps(first, out)
+    # the second run in this process (the lock is the first process's, held across
+    # processes): refused before its set-up, so no interpreter start and import per attempt
     for extra in ([], ["--force"], ["--resume"]):
-        second = subprocess.run([sys.executable, "-m", "hrsph_ref", "run", "taylor-green-2d",
-                                 "--n", "32", "--t-end", "50", "--quiet", *extra, "--out",
-                                 str(out)], capture_output=True, text=True, env=ENV,
-                                timeout=300)
-        assert second.returncode == 2, (extra, second.stderr[-800:])
-        assert f"is being written by process {first.pid}" in second.stderr, extra
+        code = main(["run", "taylor-green-2d", "--n", "32", "--t-end", "50", "--quiet",
+                     *extra, "--out", str(out)])
+        err = capsys.readouterr().err
+        assert code == 2, (extra, err[-800:])
+        assert f"is being written by process {first.pid}" in err, extra
         assert summary(out)["status"] == "running"  # the first run's own marker, untouched
     assert first.poll() is None  # the first run went on
     first.send_signal(signal.SIGTERM)
