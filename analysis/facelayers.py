@@ -4,125 +4,59 @@ A cutting plane gives each polygon the value of the cell it crosses, so its mean
 flux is off the inflow by several per cent (0.86-1.21 over the study's runs). A layer of
 mesh faces normal to z, with the cell values interpolated linearly onto each face (the
 solver's own `linear` scheme), carries the inflow to 0.8 % on tiny and 0.4 % on coarse:
-those are the fluxes to integrate. Reads OpenFOAM's ascii polyMesh and fields (foamcases
-writes ascii).
+those are the fluxes to integrate. The polyMesh and the fields are read, ascii or binary,
+by foamcases.foamio.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .readers import MissingData, Plane
+from foamcases import foamio
 
-_COUNT_LIST = re.compile(r"\n(\d+)\s*\n?\(")
-_FACE = re.compile(rb"\d+\(([\d ]+)\)")
-_WIDTH = {"scalar": 1, "vector": 3, "symmTensor": 6, "tensor": 9}
+from .readers import MissingData, Plane, damaged
 
 
 @dataclass
 class PolyMesh:
     points: np.ndarray  # (P, 3)
-    face_centres: np.ndarray  # (F, 3) of the internal faces
+    face_centres: np.ndarray  # (F, 3) of the internal faces: their vertex means
     face_areas: np.ndarray  # (F, 3) area vectors of the internal faces
     owner: np.ndarray  # (F,) internal faces only
     neighbour: np.ndarray  # (F,)
-    cell_centres: np.ndarray  # (C, 3): mean of each cell's face centres
+    cell_centres: np.ndarray  # (C, 3): area-weighted mean of each cell's face centres
 
 
-def _body(path: Path) -> bytes:
-    """The text after the FoamFile header; an ascii file is required."""
-    if not path.exists():
-        raise MissingData(f"{path} missing")
-    raw = path.read_bytes()
-    head = raw[: raw.index(b"}") + 1] if b"FoamFile" in raw[:2000] else b""
-    if re.search(rb"format\s+binary", head):
-        raise MissingData(f"{path} is binary; face layers read ascii only")
-    return raw[len(head):]
-
-
-def _list(body: bytes) -> tuple[int, bytes]:
-    m = _COUNT_LIST.search(body.decode("ascii", "replace"))
-    if m is None:
-        raise MissingData("no list found")
-    return int(m.group(1)), body[m.end():]
-
-
-def _numbers(body: bytes, n: int, width: int, dtype=float) -> np.ndarray:
-    end = body.index(b"\n)")
-    flat = np.array(body[:end].replace(b"(", b" ").replace(b")", b" ").split(), dtype=dtype)
-    if flat.size != n * width:
-        raise MissingData(f"expected {n} x {width} numbers, read {flat.size}")
-    return flat.reshape(n, width) if width > 1 else flat
-
-
-def _fan(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Centres and area vectors of polygons, by triangles from the vertex mean. The area
-    vector is exact for a planar face; the centre is the vertex mean, not OpenFOAM's
-    area-weighted centroid (on coarse's trapezoids that moves the integral of r^2 dA over a
-    layer by 0.16 %)."""
-    centres = np.empty((len(faces), 3))
-    areas = np.empty((len(faces), 3))
-    sizes = np.array([f.size for f in faces])
-    for k in np.unique(sizes):
-        idx = np.flatnonzero(sizes == k)
-        v = points[np.stack([faces[i] for i in idx])]  # (n, k, 3)
-        c = v.mean(axis=1)
-        a = 0.5 * np.cross(v - c[:, None], np.roll(v, -1, axis=1) - c[:, None]).sum(axis=1)
-        centres[idx], areas[idx] = c, a
-    return centres, areas
+def _read(read, path: Path, *args):
+    """read(path, *args); a missing file as MissingData, an unreadable one as DamagedData,
+    either naming the file."""
+    try:
+        return read(path, *args)
+    except FileNotFoundError as exc:
+        raise MissingData(f"{exc.filename or path} missing") from None
+    except foamio.FoamReadError as exc:
+        raise damaged(exc.path, exc.reason) from None
 
 
 def read_polymesh(case: Path) -> PolyMesh:
-    pm = Path(case) / "constant/polyMesh"
-    n, b = _list(_body(pm / "points"))
-    points = _numbers(b, n, 3)
-    n_own, b = _list(_body(pm / "owner"))
-    owner = _numbers(b, n_own, 1, dtype=np.int64)
-    n_nb, b = _list(_body(pm / "neighbour"))
-    neighbour = _numbers(b, n_nb, 1, dtype=np.int64)
-    n_f, b = _list(_body(pm / "faces"))
-    faces = [np.array(m.split(), dtype=np.int64) for m in _FACE.findall(b)[:n_f]]
-    if len(faces) != n_f or n_f != n_own:
-        raise MissingData(f"{pm}: faces ({n_f}), owner ({n_own}) and neighbour ({n_nb}) "
-                          "do not fit together")
-    centres, areas = _fan(points, faces)
-    # After local refinement a cell may own no face (it is every face's neighbour).
-    ncell = int(max(owner.max(), neighbour.max(initial=0))) + 1
-    # A cell's centre as the area-weighted mean of its face centres: for a cell extruded
-    # along z its centroid's z exactly, and a face split into four by a refined neighbour
-    # weighs as the one face it was.
-    cc = np.zeros((ncell, 3))
-    cnt = np.zeros(ncell)
-    mag = np.linalg.norm(areas, axis=1)
-    for cells, fc, w in ((owner, centres, mag), (neighbour, centres[:n_nb], mag[:n_nb])):
-        np.add.at(cc, cells, fc * w[:, None])
-        np.add.at(cnt, cells, w)
-    return PolyMesh(points, centres[:n_nb], areas[:n_nb], owner[:n_nb], neighbour,
-                    cc / np.maximum(cnt, 1e-300)[:, None])
+    """The case's constant/polyMesh with the geometry of its internal faces. A face's centre
+    is its vertex mean, not OpenFOAM's area-weighted centre (on coarse's trapezoids that
+    moves the integral of r^2 dA over a layer by 0.16 %); its area vector is exact for a
+    planar face."""
+    mesh = _read(foamio.read_mesh, foamio.mesh_dir(case))
+    faces = foamio.face_geometry(mesh.points, mesh.faces)
+    ni = mesh.n_internal
+    cc = foamio.cell_centres(mesh.owner, mesh.neighbour, faces.mean, faces.area, mesh.n_cells)
+    return PolyMesh(mesh.points, faces.mean[:ni], faces.area[:ni], mesh.owner[:ni],
+                    mesh.neighbour, cc)
 
 
 def read_internal_field(path: Path, ncell: int) -> np.ndarray:
-    """A vol field's internalField (uniform or nonuniform, ascii)."""
-    text = _body(Path(path))
-    m = re.search(rb"internalField\s+(uniform|nonuniform)\s+", text)
-    if m is None:
-        raise MissingData(f"{path}: no internalField")
-    rest = text[m.end():]
-    if m.group(1) == b"uniform":
-        val = rest[: rest.index(b";")].replace(b"(", b" ").replace(b")", b" ").split()
-        return np.tile(np.array(val, dtype=float), (ncell, 1)).squeeze()
-    kind = re.match(rb"List<(\w+)>", rest)
-    if kind is None:
-        raise MissingData(f"{path}: unknown list type")
-    width = _WIDTH[kind.group(1).decode()]
-    n, b = _list(rest[kind.end():])
-    if n != ncell:
-        raise MissingData(f"{path}: {n} values for {ncell} cells")
-    return _numbers(b, n, width)
+    """A vol field's internalField (uniform or nonuniform, ascii or binary)."""
+    return _read(foamio.read_internal_field, Path(path), ncell)
 
 
 @dataclass

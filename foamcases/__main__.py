@@ -6,7 +6,6 @@ import argparse
 import dataclasses
 import json
 import math
-import re
 import signal
 import sys
 from pathlib import Path
@@ -105,13 +104,9 @@ def cmd_run(a: argparse.Namespace) -> int:
 
 
 def _mesh_cells(case: Path) -> int | None:
-    owner = case / "constant/polyMesh/owner"
-    if not owner.exists():
-        return None
-    with owner.open() as fh:
-        head = fh.read(2000)
-    m = re.search(r"nCells:\s*(\d+)", head)
-    return int(m.group(1)) if m else None
+    from . import foamio  # foamlib: imported by the command that reads the mesh only
+
+    return foamio.cell_count(foamio.mesh_dir(case))
 
 
 def cmd_info(a: argparse.Namespace) -> int:

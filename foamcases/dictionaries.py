@@ -380,7 +380,7 @@ def _fill(spec: CaseSpec, case_dir: Path, name: str, check: bool,
         out.chmod(0o755)
     if spec.inlet_intensity > 0:
         # turbulentInlet needs its mean per face: mesh now, then write U with the face centres.
-        from .polymesh import patch_face_centres
+        from .foamio import patch_face_centres
         from .runner import build_mesh, require_openfoam
 
         require_openfoam()

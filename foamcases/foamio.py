@@ -2,9 +2,9 @@
 
 Reads a polyMesh directory (points, faces, owner, neighbour, boundary), ascii or binary, of a
 case (constant/polyMesh) or of one rank of a decomposed case (processor<k>/constant/polyMesh),
-the internal field of a volume field, and a file's FoamFile header. foamlib parses the files;
-this module gives every reader the same arrays: float64 points, int64 labels, one int64 array
-per face (a binary faceCompactList is split into its faces).
+the internal field of a volume field, and a file's FoamFile header. foamlib parses the files
+but an ascii faceList (see _ascii_faces); every reader gets the same arrays: float64 points,
+int64 labels, one int64 array per face (a faceCompactList is split into its faces).
 
 The geometry: face centres and area vectors by a triangle fan about the face's vertex mean
 (OpenFOAM v1912's primitiveMesh), and cell centres as the area-weighted mean of their faces'
@@ -21,10 +21,16 @@ import numpy as np
 from foamlib import FoamFile, FoamFileDecodeError
 
 HEADER_BYTES = 4096  # a FoamFile header, after OpenFOAM's banner, fits well within this
+_COMMENT = re.compile(rb"/\*.*?\*/|//[^\n]*", re.S)
 
 
 class FoamReadError(ValueError):
-    """A file that is there but does not hold what was asked for; the message names it."""
+    """A file that is there but does not hold what was asked for: its path and the reason
+    (the message is "path: reason")."""
+
+    def __init__(self, path: Path, reason: str):
+        super().__init__(f"{path}: {reason}")
+        self.path, self.reason = Path(path), reason
 
 
 @dataclass(frozen=True)
@@ -68,20 +74,30 @@ def mesh_dir(case: Path, processor: int | None = None) -> Path:
     return base / "constant/polyMesh"
 
 
-def processors(case: Path) -> list[int]:
-    """The ranks of a decomposed case that have a mesh, in order."""
-    out = []
-    for d in Path(case).glob("processor*"):
-        if d.name[len("processor"):].isdigit() and (d / "constant/polyMesh").is_dir():
-            out.append(int(d.name[len("processor"):]))
-    return sorted(out)
-
-
 def _file(path: Path) -> FoamFile:
+    """The file for foamlib to parse, once it is known to be complete (_check_complete)."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(2, "No such file or directory", str(path))
+    _check_complete(path)
     return FoamFile(path)
+
+
+def _balanced(text: bytes) -> bool:
+    return text.count(b"(") == text.count(b")") and text.count(b"{") == text.count(b"}")
+
+
+def _check_complete(path: Path) -> None:
+    """FoamReadError for an ascii file whose brackets do not close: a file cut short (being
+    written, or by a killed writer). foamlib 1.7.10 rejects an unclosed ascii list only
+    after a time exponential in its length (two seconds for 14 points, beyond any wait for
+    30); a cut binary list it rejects at once. A closed list shorter than its stated count
+    takes as long: a damaged file, not a cut one, which this check does not catch."""
+    if read_header(path).get("format", "ascii") != "ascii":
+        return
+    raw = path.read_bytes()
+    if not (_balanced(raw) or _balanced(_COMMENT.sub(b" ", raw))):
+        raise FoamReadError(path, "cut short or damaged (its brackets do not close)")
 
 
 def _data(path: Path):
@@ -89,9 +105,9 @@ def _data(path: Path):
     try:
         return _file(path)[None]
     except FoamFileDecodeError as exc:
-        raise FoamReadError(f"{path}: not a readable OpenFOAM file ({exc})") from None
+        raise FoamReadError(path, f"not a readable OpenFOAM file ({exc})") from None
     except KeyError:
-        raise FoamReadError(f"{path}: no list after the header") from None
+        raise FoamReadError(path, "no list after the header") from None
 
 
 def read_header(path: Path) -> dict:
@@ -106,14 +122,14 @@ def read_header(path: Path) -> dict:
     try:
         parsed = FoamFile.loads(head[: end + 1], include_header=True)
     except FoamFileDecodeError as exc:
-        raise FoamReadError(f"{path}: damaged FoamFile header ({exc})") from None
+        raise FoamReadError(path, f"damaged FoamFile header ({exc})") from None
     header = parsed.get("FoamFile") if isinstance(parsed, dict) else None
     return dict(header) if isinstance(header, dict) else {}
 
 
 def _note(header: dict) -> dict[str, str]:
     """A mesh file's note ("nPoints:12820  nCells:11634 ...") as {name: value}."""
-    note = str(header.get("note", "")).strip('"')
+    note = " ".join(str(header.get("note", "")).strip('"').split()).replace(": ", ":")
     return dict(item.split(":", 1) for item in note.split() if ":" in item)
 
 
@@ -133,7 +149,7 @@ def cell_count(mesh: Path) -> int | None:
 def _array(path: Path, dtype, ndim: int) -> np.ndarray:
     data = _data(path)
     if not isinstance(data, np.ndarray) or data.ndim != ndim:
-        raise FoamReadError(f"{path}: not a list of {'vectors' if ndim == 2 else 'labels'}")
+        raise FoamReadError(path, f"not a list of {'vectors' if ndim == 2 else 'labels'}")
     return np.ascontiguousarray(data, dtype=dtype)
 
 
@@ -141,7 +157,7 @@ def read_points(path: Path) -> np.ndarray:
     """A vectorField (polyMesh/points) as (P, 3) float64."""
     pts = _array(path, np.float64, 2)
     if pts.shape[1] != 3:
-        raise FoamReadError(f"{path}: {pts.shape[1]} components per point")
+        raise FoamReadError(path, f"{pts.shape[1]} components per point")
     return pts
 
 
@@ -162,14 +178,11 @@ def read_faces(path: Path) -> list[np.ndarray]:
     if isinstance(data, tuple) and len(data) == 2:  # compact: offsets, then all labels
         offsets, labels = (np.asarray(d, dtype=np.int64) for d in data)
         if offsets.ndim != 1 or offsets.size < 1 or offsets[-1] != labels.size:
-            raise FoamReadError(f"{path}: face offsets do not fit the labels")
+            raise FoamReadError(path, "face offsets do not fit the labels")
         return np.split(labels, offsets[1:-1])
     if not isinstance(data, list) or not all(isinstance(f, np.ndarray) for f in data):
-        raise FoamReadError(f"{path}: not a list of faces")
+        raise FoamReadError(path, "not a list of faces")
     return [np.asarray(f, dtype=np.int64) for f in data]
-
-
-_COMMENT = re.compile(rb"/\*.*?\*/|//[^\n]*", re.S)
 
 
 def _ascii_faces(path: Path) -> list[np.ndarray]:
@@ -184,9 +197,9 @@ def _ascii_faces(path: Path) -> list[np.ndarray]:
     try:
         tokens = np.array(body.split(), dtype=np.int64)
     except (ValueError, OverflowError):
-        raise FoamReadError(f"{path}: not a list of faces") from None
+        raise FoamReadError(path, "not a list of faces") from None
     if tokens.size == 0:
-        raise FoamReadError(f"{path}: no list after the header")
+        raise FoamReadError(path, "no list after the header")
     n, sizes = int(tokens[0]), tokens.tolist()
     faces, i = [], 1
     while len(faces) < n and i < len(sizes):
@@ -194,7 +207,7 @@ def _ascii_faces(path: Path) -> list[np.ndarray]:
         faces.append(tokens[i + 1:i + 1 + k])
         i += k + 1
     if len(faces) != n or i != len(sizes):
-        raise FoamReadError(f"{path}: {n} faces stated, the list does not hold them")
+        raise FoamReadError(path, f"{n} faces stated, the list does not hold them")
     return faces
 
 
@@ -207,7 +220,7 @@ def read_boundary(path: Path) -> dict[str, Patch]:
             out[name] = Patch(name, str(entry["type"]), int(entry["startFace"]),
                               int(entry["nFaces"]))
     except (TypeError, ValueError, KeyError) as exc:
-        raise FoamReadError(f"{path}: not a list of patches ({exc!r})") from None
+        raise FoamReadError(path, f"not a list of patches ({exc!r})") from None
     return out
 
 
@@ -219,7 +232,7 @@ def read_mesh(mesh: Path) -> Mesh:
                read_boundary(mesh / "boundary"))
     n_f, n_own, n_nb = len(out.faces), out.owner.size, out.neighbour.size
     if n_f != n_own or n_nb > n_own:
-        raise FoamReadError(f"{mesh}: faces ({n_f}), owner ({n_own}) and neighbour ({n_nb}) "
+        raise FoamReadError(mesh, f"faces ({n_f}), owner ({n_own}) and neighbour ({n_nb}) "
                             "do not fit together")
     return out
 
@@ -238,35 +251,35 @@ def read_internal_field(path: Path, ncell: int) -> np.ndarray:
         header = f.get("FoamFile")
         value = f.get("internalField")
     except FoamFileDecodeError as exc:
-        raise FoamReadError(f"{path}: not a readable OpenFOAM file ({exc})") from None
-    header = header if isinstance(header, FoamFile.SubDict) else {}
+        raise FoamReadError(path, f"not a readable OpenFOAM file ({exc})") from None
+    header = dict(header) if isinstance(header, FoamFile.SubDict) else {}
     if value is None:
-        raise FoamReadError(f"{path}: no internalField (format {header.get('format')})")
+        raise FoamReadError(path, f"no internalField (format {header.get('format')})")
     try:
         val = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise FoamReadError(f"{path}: internalField is neither uniform nor a list") from None
+        raise FoamReadError(path, "internalField is neither uniform nor a list") from None
     # foamlib gives a uniform value as a number or one vector, a nonuniform one as a list
     # of them: the field's class tells which (without it: a list is as long as the mesh)
     width = _WIDTH.get(str(header.get("class")))
     if width is not None:
         uniform = val.ndim == (0 if width == 1 else 1)
     else:
-        uniform = val.ndim == 0 or (val.ndim == 1 and val.size != ncell and val.size > 1
+        uniform = val.ndim == 0 or (val.ndim == 1 and val.size != ncell
                                     and val.size in (3, 6, 9))
     if uniform:
         return np.tile(val, (ncell, 1)).squeeze()
     if val.ndim not in (1, 2):
-        raise FoamReadError(f"{path}: internalField is neither uniform nor a list")
+        raise FoamReadError(path, "internalField is neither uniform nor a list")
     if val.shape[0] != ncell:
-        raise FoamReadError(f"{path}: {val.shape[0]} values for {ncell} cells")
+        raise FoamReadError(path, f"{val.shape[0]} values for {ncell} cells")
     return np.ascontiguousarray(val)
 
 
 def face_geometry(points: np.ndarray, faces: list[np.ndarray]) -> FaceGeometry:
     """Vertex means, centres and area vectors of polygons, by the triangles from each face's
     vertex mean to its edges. The area vector is exact for a planar face; the centre is
-    OpenFOAM's (each triangle's centroid weighted by its area)."""
+    primitiveMesh's (each triangle's centroid weighted by its area)."""
     n = len(faces)
     mean, centre, area = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
     sizes = np.fromiter((f.size for f in faces), dtype=np.int64, count=n)
