@@ -11,6 +11,7 @@ import pytest
 
 from analysis import features as analysis_features
 from study import flowfeatures, make_report
+from tests.study.mdtables import table_rows as _table_rows
 
 STUDY = Path(make_report.__file__).resolve().parent
 DATA = Path(__file__).resolve().parent / "data"
@@ -28,15 +29,6 @@ def _section(text: str) -> str:
     return text[start:text.index("\n## ", start + 5)]
 
 
-def _rows(text: str, first_header: str) -> list[list[str]]:
-    lines = text.splitlines()
-    start = next(i for i, s in enumerate(lines) if s.startswith(f"| {first_header} |"))
-    rows = []
-    for s in lines[start + 2:]:
-        if not s.startswith("|"):
-            break
-        rows.append([c.strip() for c in s.strip().strip("|").split("|")])
-    return rows
 
 
 def test_every_measure_of_the_analysis_is_in_the_section():
@@ -46,7 +38,7 @@ def test_every_measure_of_the_analysis_is_in_the_section():
 
 def test_the_section_names_every_analysed_run_and_what_it_lacks():
     section = _section((STUDY / "README.md").read_text())
-    rows = _rows(section, "run | cells | inputs not written")
+    rows = _table_rows(section, "run | cells | inputs not written")
     committed = {f"{d.parent.name}/{d.name}": d for d in RUNS}
     assert sorted(r[0] for r in rows) == sorted(committed)  # each once
     assert f"Of the {len(committed)} analysed runs" in section
@@ -107,7 +99,7 @@ def test_values_come_from_the_finest_ldoem_run_that_has_them(tmp_path):
     feats = json.loads((DATA / "features_summary.json").read_text())
     liner = feats["wall_stats"]["patches"]["liner"]
 
-    rows = {r[1]: r for r in _rows(v["features.finest_table"], "measure | quantity")}
+    rows = {r[1]: r for r in _table_rows(v["features.finest_table"], "measure | quantity")}
     assert rows["y+ mean"][2:] == [f"{liner['yplus_mean']:.3g}", "tiny/open100_LDOEM (11634)",
                                    "none yet", "-"]
     st = feats["vortex_core_motion"]["z1"]["St"]
@@ -118,12 +110,12 @@ def test_values_come_from_the_finest_ldoem_run_that_has_them(tmp_path):
     assert "the finest (10899 cells: tiny/open050_LDOEM)" in v["features.finer_without"]
 
     tables = v["features.value_tables"]
-    wall = _rows(tables[tables.index("(`wall_stats`"):], "run | cells")
+    wall = _table_rows(tables[tables.index("(`wall_stats`"):], "run | cells")
     assert [r[0] for r in wall] == ["tiny/open100_LDOEM"]
-    motion = _rows(tables[tables.index("(`vortex_core_motion`"):], "run | cells")
+    motion = _table_rows(tables[tables.index("(`vortex_core_motion`"):], "run | cells")
     assert {r[0] for r in motion} == {"tiny/open100_LDOEM", "tiny/open100_OEM"}
 
-    missing = {r[0]: r for r in _rows(v["features.missing_table"], "run | cells")}
+    missing = {r[0]: r for r in _table_rows(v["features.missing_table"], "run | cells")}
     assert missing["tiny/open100_LDOEM"][2:] == ["-", "-"]
     assert missing["tiny/open100_OEM"][3] == "`wall_stats` (no wallShearStress in the case)"
     assert missing["tiny/ladder_n14p5"][2] == "wall statistics, plane series"

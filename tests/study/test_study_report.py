@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from study import make_report
+from tests.study.mdtables import table_rows as _table_rows
 
 STUDY = Path(make_report.__file__).resolve().parent
 RUNS = sorted(p for p in (STUDY / "runs").glob("*/*/summary.json"))
@@ -24,15 +25,6 @@ def _summaries(mesh: str) -> dict[str, dict]:
             if p.parent.parent.name == mesh}
 
 
-def _table_rows(text: str, first_header: str) -> list[list[str]]:
-    lines = text.splitlines()
-    start = next(i for i, s in enumerate(lines) if s.startswith(f"| {first_header} |"))
-    rows = []
-    for s in lines[start + 2:]:
-        if not s.startswith("|"):
-            break
-        rows.append([c.strip() for c in s.strip("|").split("|")])
-    return rows
 
 
 def test_readme_is_what_the_runs_give():
