@@ -45,10 +45,6 @@ __all__ = ["keep_freed_memory", "Interrupted", "stop_signal", "signal_of", "reas
            "exit_code", "raise_pending", "deferred", "interruptible", "long_run",
            "stop_if_interrupted", "main_exit"]
 
-# The shared signal state, which parallel.session and reference.distributed read (is the
-# caller inside a deferred block?).
-_state = interrupts._state
-
 # mallopt parameters (malloc.h)
 M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_MAX = -1, -2, -4
 _KEEP = 1 << 30  # 1 GiB of free memory at the heap's top before it is returned

@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from outdirs import interrupts
+
 from .. import process
 from ..interpolation import node_positions
 from ..params import Physics, SolverParams
@@ -105,17 +107,6 @@ class _Engine:
         return gradient_maxima(self.comm, make_slab(self.comm, phys, sp), phys, sp, self.part)
 
 
-@contextlib.contextmanager
-def _collective() -> Iterator[None]:
-    """Rank 0's part of a command every rank is in: a stop signal waits for its end, and is
-    raised then if the caller is interruptible (the run loop: it ends the run there)."""
-    was = process._state.deferred
-    with process.deferred():
-        yield
-    if not was:
-        process.raise_pending()
-
-
 def _hand_out(slab: Slab, x: np.ndarray, u: np.ndarray, m: np.ndarray, h: float,
               on_nodes: bool) -> list[tuple]:
     """Per rank: (indices, Particles) of the particles it owns (the owned nodes in C order
@@ -152,7 +143,7 @@ class Decomposed:
         """(||grad u||_inf, the largest nu_t) of ``state`` over every rank's slab."""
         slab = make_slab(self.comm, phys, sp)
         held = state is self.last
-        with _collective():
+        with interrupts.deferred():  # the other ranks wait in the collective calls
             _bcast(self.comm, "maxima", ((phys, sp), held, None))
             handed = None if held else self._hand_out(state, slab, phys.h)
             self.last = state  # the ranks hold it now
@@ -181,7 +172,7 @@ class Decomposed:
         arg = (phys, sp, state.t, dt, strain, since, strength)
         # None: no solids; True: the ranks get pen's slabs first; False: they hold them
         solids = None if pen is None else pen is not self.pen
-        with _collective():
+        with interrupts.deferred():  # the other ranks wait in the collective calls
             _bcast(comm, "step", (arg, held, solids))
             if solids:
                 self._send_penalty(pen, slab)

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
+from outdirs import interrupts
+
 from .. import process
 from . import mirror as mr
 from . import spectral as sp
@@ -395,13 +397,13 @@ class Distributed:
         self.name = f"{serial.name}, on {ranks} MPI rank{'s' * (ranks > 1)} (pencils)"
         phys = serial.phys
         args = (kind, phys.dim, phys.n, phys.length, phys.nu)
-        with _whole():
+        with interrupts.deferred():  # the other ranks wait in the collective calls
             _bcast_command(self.comm, "init", args)
             self.engine = _Engine(self.comm, *args)
         self._current: np.ndarray | None = None
 
     def _call(self, cmd: str, state: np.ndarray, arg: Any = None) -> Any:
-        with _whole():
+        with interrupts.deferred():  # the other ranks wait in the collective calls
             _busy.append(cmd)
             if state is not self._current:  # a new state (start, resume): scattered first
                 _bcast_command(self.comm, "load")
@@ -431,17 +433,6 @@ class Distributed:
 
     def divergence_max(self, uh: np.ndarray) -> float:
         return self._call("divergence", uh)
-
-
-@contextlib.contextmanager
-def _whole() -> Iterator[None]:
-    """A command's collective calls on rank 0 are not cut by a signal (the other ranks would
-    wait in them): the signal is kept, and raised after if the caller is interruptible."""
-    was = process._state.deferred
-    with process.deferred():
-        yield
-    if not was:
-        process.raise_pending()
 
 
 def wrap(serial: Any, kind: str) -> Any:
