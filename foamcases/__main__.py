@@ -13,7 +13,8 @@ from pathlib import Path
 from outdirs import OutDirError
 
 from . import process
-from .dictionaries import CaseExistsError, CaseWriteError, read_case, write_case
+from .caserecord import CaseRecord
+from .dictionaries import CaseExistsError, CaseWriteError, write_case
 from .initial import InitError, check_source
 from .lock import LockError
 from .ranges import RANGES
@@ -78,19 +79,19 @@ def cmd_new(a: argparse.Namespace) -> int:
     print(f"Case {a.case_dir}: opening {spec.opening:g}, model {spec.model}, mesh "
           f"{spec.mesh_name}, {spec.cells} cells, {spec.np} rank(s)")
     init = check_source(spec, Path(a.map_from)) if a.map_from else None
-    if init and a.force and Path(init["case"]).is_relative_to(Path(a.case_dir).resolve()):
+    if init and a.force and Path(init.case).is_relative_to(Path(a.case_dir).resolve()):
         raise SpecError(f"--map-from {a.map_from} lies inside {a.case_dir}, which --force "
                         "would delete")
     write_case(spec, a.case_dir, force=a.force, init_from=init)
     if init:
-        print(f"  starts from {init['case']} at t = {init['time']} (T = {init['T']:.4g}), "
+        print(f"  starts from {init.case} at t = {init.time} (T = {init.T:.4g}), "
               "its fields mapped onto this mesh")
     d = spec.derived()
     print(f"  nu = {d['nu']:.4g}, S_d = {d['S_d']:.4g}, h = {d['h']:.4g} R, R_i = {d['R_i']:.4g} R,"
           f" L_c = {d['L_c']:g} R")
     print(f"  endTime t = {spec.end_time:g} (T_2 = {spec.T_2:g}), averaging from t = "
           f"{spec.start_average:g} (T_1 = {spec.T_1:g}), dt0 = {spec.dt_initial:.3g}, "
-          f"about {spec.steps_from(float(init['time']) if init else 0.0)} steps")
+          f"about {spec.steps_from(float(init.time) if init else 0.0)} steps")
     print(f"  written; run with: python -m foamcases run {a.case_dir}   "
           f"(or: cd {a.case_dir} && ./Allrun)")
     return 0
@@ -111,25 +112,26 @@ def _mesh_cells(case: Path) -> int | None:
 
 def cmd_info(a: argparse.Namespace) -> int:
     case = Path(a.case_dir)
-    spec, record = read_case(case)
+    record = CaseRecord.read(case)
+    spec = record.spec
     # The numbers the case was written with (a later version may derive them differently).
-    d = record.get("derived") or spec.derived()
+    d = record.derived.to_dict()
     if a.json:
         out = {"spec": spec.to_dict(), "derived": d, "mesh_cells": _mesh_cells(case),
                "latest_time": latest_time(case)}
         print(json.dumps(out, indent=2))
         return 0
-    print(f"Case {case.resolve()} (foamcases {record.get('foamcases_version')}, "
-          f"created {record.get('created')})")
+    print(f"Case {case.resolve()} (foamcases {record.foamcases_version}, "
+          f"created {record.created})")
     print("Parameters:")
     for k, v in spec.to_dict().items():
         print(f"  {k:18s} {v}")
     print("Derived:")
     for k, v in d.items():
         print(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")
-    init = record.get("init_from")
+    init = record.init_from
     if init:
-        print(f"Started from: {init['case']} at t = {init['time']} (T = {init['T']:.4g})")
+        print(f"Started from: {init.case} at t = {init.time} (T = {init.T:.4g})")
     cells = _mesh_cells(case)
     print(f"Mesh: {'not generated yet' if cells is None else f'{cells} cells'}"
           f" (stated {spec.cells})")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import datetime as _dt
-import json
 import math
 from pathlib import Path
 
@@ -11,13 +9,15 @@ import numpy as np
 
 from outdirs import check_target, made_by, replacing
 
-from . import __version__
+from . import __version__, runner
+from .build import library_file
+from .caserecord import CaseRecord, InitFrom
 from .lock import holder as lock_holder
 from .mesh import allrun_mesh_step, blockmesh_fields
 from .models import model as les_model
 from .paths import check_foam_path
-from .records import RecordError, read_record
-from .spec import MONITOR_OVER_R, PLANES_Z_OVER_R, PROFILE_PLANES, CaseSpec, SpecError
+from .resolved import mesh_dictionaries
+from .spec import MONITOR_OVER_R, PLANES_Z_OVER_R, PROFILE_PLANES, CaseSpec
 
 # Package data (pyproject.toml), so a wheel install writes cases as the checkout does.
 TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -75,9 +75,7 @@ def decomposition(np_: int) -> tuple[int, int, int]:
 
 
 def library_path() -> Path:
-    from .build import library_file  # built by `python -m foamcases build-models`
-
-    return library_file()
+    return library_file()  # built by `python -m foamcases build-models`
 
 
 def _vec(*c: float) -> str:
@@ -308,11 +306,11 @@ def check_with_pyfoam(path: Path) -> None:
             from exc
 
 
-def map_step(init: dict | None) -> str:
+def map_step(init: InitFrom | None) -> str:
     """Allrun's mapFields line for a case started from another case's fields."""
     if init is None:
         return "# (starts from the uniform fields of 0/)"
-    t, src = init["time"], init["case"]
+    t, src = init.time, init.case
     return (f"# Start from {src} at t = {t}: its fields mapped onto this mesh.\n"
             "if [ ! -f .mapped ]; then\n"
             f"    rm -rf '{t}' && cp -r 0 '{t}'\n"
@@ -323,11 +321,11 @@ def map_step(init: dict | None) -> str:
 
 
 def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool = True,
-               init_from: dict | None = None) -> Path:
+               init_from: InitFrom | None = None) -> Path:
     """Write a complete case directory. Refuses an existing directory unless force.
 
-    init_from: {"case", "time", "T"} of a source case (initial.check_source) whose fields
-    the run maps onto this mesh before the solver starts.
+    init_from: the source case (initial.check_source) whose fields the run maps onto this
+    mesh before the solver starts.
 
     The case is written (and meshed, when writing needs the mesh) into a temporary sibling
     that replaces the old case only once it is complete (outdirs.replacing): force replaces
@@ -359,10 +357,9 @@ def write_case(spec: CaseSpec, case_dir: Path, force: bool = False, check: bool 
 
 
 def _fill(spec: CaseSpec, case_dir: Path, name: str, check: bool,
-          init_from: dict | None) -> None:
+          init_from: InitFrom | None) -> None:
     """Every file of the case called name, written into the (empty) directory case_dir."""
-    values = template_values(spec, name,
-                             float(init_from["time"]) if init_from else 0.0)
+    values = template_values(spec, name, float(init_from.time) if init_from else 0.0)
     values["map_step"] = map_step(init_from)
     values["mesh_step"] = allrun_mesh_step(spec)
     case_dir.mkdir(parents=True, exist_ok=True)
@@ -380,51 +377,22 @@ def _fill(spec: CaseSpec, case_dir: Path, name: str, check: bool,
         out.chmod(0o755)
     if spec.inlet_intensity > 0:
         # turbulentInlet needs its mean per face: mesh now, then write U with the face centres.
-        from .foamio import patch_face_centres
-        from .runner import build_mesh, require_openfoam
-
-        require_openfoam()
-        # The refinement does not touch the inlet's cells, but it renumbers faces.
-        build_mesh(case_dir, spec, lambda s: None)
-        values["inlet_U"] = inlet_u(spec, patch_face_centres(case_dir, "inlet"))
+        values["inlet_U"] = inlet_u(spec, runner.inlet_face_centres(case_dir, spec))
         (case_dir / "0/U").write_text(render((TEMPLATES / "0/U").read_text(), values))
     (case_dir / "case.foam").write_text("")  # for ParaView and pyvista's OpenFOAM reader
-    record = {
-        "foamcases_version": __version__,
-        "openfoam": "v1912",
-        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "name": name,
-        "spec": spec.to_dict(),
-        "derived": spec.derived(),
-        "les_model": {"name": spec.model, "openfoam_type": les_model(spec.model).foam_type},
-        "planes_z_over_R": list(PLANES_Z_OVER_R),
-        "profile_planes": list(PROFILE_PLANES),
-        "monitor_over_R": list(MONITOR_OVER_R),
-        "init_from": init_from,
-    }
-    (case_dir / "case.json").write_text(json.dumps(record, indent=2) + "\n")
+    CaseRecord.new(spec, name, init_from).write(case_dir)
 
 
 def write_mesh_dictionaries(spec: CaseSpec, case_dir: Path) -> None:
     """The resolved family's topoSet and refineMesh dictionaries (foamcases.resolved)."""
-    from .resolved import mesh_dictionaries
-
     for rel, text in mesh_dictionaries(spec).items():
         (case_dir / rel).write_text(f"// Generated by foamcases {__version__} "
                                     "(foamcases/resolved.py).\n" + text)
 
 
+
 def read_case(case_dir: Path) -> tuple[CaseSpec, dict]:
-    """The case's parameters and record; RecordError naming case.json when it is damaged."""
-    path = Path(case_dir) / "case.json"
-    if not path.exists():
-        raise FileNotFoundError(f"{case_dir} is not a foamcases case: no case.json")
-    record = read_record(path)
-    if not isinstance(record.get("spec"), dict):
-        raise RecordError(f"{path} is damaged (no \"spec\" object with the case's "
-                          "parameters): restore it from a copy")
-    try:
-        spec = CaseSpec.from_dict(record["spec"])
-    except (SpecError, TypeError) as exc:
-        raise RecordError(f"{path}: its parameters are refused: {exc}") from None
-    return spec, record
+    """The case's parameters and case.json as a dict, for benchmarks/doem_compare.py, which
+    reads them so; everything else reads CaseRecord.read."""
+    record = CaseRecord.read(case_dir)
+    return record.spec, record.to_dict()

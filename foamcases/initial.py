@@ -8,7 +8,7 @@ import shutil
 from collections.abc import Callable
 from pathlib import Path
 
-from .dictionaries import read_case
+from .caserecord import CaseRecord, InitFrom
 from .errors import RunError
 from .paths import check_foam_path
 from .records import read_record
@@ -46,10 +46,10 @@ def source_time(src: Path) -> str:
     return max(names)[1]
 
 
-def check_source(spec: CaseSpec, src: Path) -> dict:
+def check_source(spec: CaseSpec, src: Path) -> InitFrom:
     """What case.json records of the source; refuses a different geometry or a late source."""
     src = check_foam_path(src, "--map-from")
-    sspec, _ = read_case(src)
+    sspec = CaseRecord.read(src).spec
     diff = [k for k in GEOMETRY if getattr(sspec, k) != getattr(spec, k)]
     diff += [k for k in DERIVED if not math.isclose(getattr(sspec, k), getattr(spec, k),
                                                     rel_tol=1e-9)]
@@ -80,7 +80,7 @@ def check_source(spec: CaseSpec, src: Path) -> dict:
         if problem:
             raise InitError(f"--map-from {src}: {src / name / field} {problem}; mapFields "
                             "would skip it (restore the file, or map from another time)")
-    return {"case": str(src), "time": name, "T": t0}
+    return InitFrom(str(src), name, t0)
 
 
 def field_file_problem(path: Path) -> str | None:
@@ -119,21 +119,21 @@ def is_mapped(case: Path) -> bool:
     return (Path(case) / MAPPED).exists()
 
 
-def map_fields(case: Path, init: dict, run_simple: Callable[..., Path],
+def map_fields(case: Path, init: InitFrom, run_simple: Callable[..., Path],
                log_fn: Callable[[str], None]) -> None:
     """Copy 0/ to the source's time, map the source's fields onto it, drop its averages."""
     case = Path(case)
-    if not (Path(init["case"]) / init["time"] / "U").exists():
+    if not (Path(init.case) / init.time / "U").exists():
         # mapFields -sourceTime would silently take the nearest time instead.
-        raise InitError(f"source {init['case']} has no U at t = {init['time']} any more")
-    target = case / init["time"]
+        raise InitError(f"source {init.case} has no U at t = {init.time} any more")
+    target = case / init.time
     if target.exists():
         shutil.rmtree(target)
     shutil.copytree(case / "0", target)
     fields = sorted(p.name for p in target.iterdir() if p.is_file())
     try:
         log = run_simple(case, "mapFields",
-                         ["mapFields", init["case"], "-sourceTime", init["time"],
+                         ["mapFields", init.case, "-sourceTime", init.time,
                           "-consistent"], log_fn)
         text = log.read_text(errors="replace")
         missing = unmapped_fields(text, fields)
@@ -142,8 +142,8 @@ def map_fields(case: Path, init: dict, run_simple: Callable[..., Path],
             line = next((i + 1 for i, s in enumerate(lines) if "FOAM Warning" in s), None)
             said = re.findall(r'Reading "([^"]+)"', text)
             why = f" (it could not read {', '.join(said)})" if said else ""
-            raise RunError(f"mapFields did not map {', '.join(missing)} from {init['case']} "
-                           f"at t = {init['time']}{why}: the run would start with 0/'s "
+            raise RunError(f"mapFields did not map {', '.join(missing)} from {init.case} "
+                           f"at t = {init.time}{why}: the run would start with 0/'s "
                            "uniform values there", log, line)
     except BaseException:
         shutil.rmtree(target)  # not the uniform 0/ fields under the source's time
@@ -152,4 +152,4 @@ def map_fields(case: Path, init: dict, run_simple: Callable[..., Path],
         if f.name.startswith(DROP_PREFIXES) or f.name.endswith(DROP_SUFFIXES) \
                 or f.name in ("uniform", "Co", "phi"):
             shutil.rmtree(f) if f.is_dir() else f.unlink()
-    (case / MAPPED).write_text(f"{init['case']} {init['time']}\n")
+    (case / MAPPED).write_text(f"{init.case} {init.time}\n")

@@ -9,7 +9,12 @@ from pathlib import Path
 
 
 class RecordError(ValueError):
-    """A record that cannot be read; the message names the file and what is wrong."""
+    """A record that cannot be read; the message names the file and what is wrong, why
+    what is wrong alone (for a caller that names the file its own way)."""
+
+    def __init__(self, message: str, why: str | None = None):
+        super().__init__(message)
+        self.why = why or message
 
 
 def read_record(path: Path) -> dict:
@@ -18,9 +23,10 @@ def read_record(path: Path) -> dict:
         text = path.read_text()
     except UnicodeDecodeError:
         raise RecordError(f"{path} is damaged (not UTF-8 text): restore it from a copy, or "
-                          "move it aside") from None
+                          "move it aside", why="not UTF-8 text") from None
     except OSError as exc:
-        raise RecordError(f"{path} cannot be read: {exc.strerror}") from None
+        raise RecordError(f"{path} cannot be read: {exc.strerror}",
+                          why=f"cannot be read: {exc.strerror}") from None
     try:
         data = json.loads(text)
     except ValueError as exc:
@@ -28,10 +34,11 @@ def read_record(path: Path) -> dict:
                  if isinstance(exc, json.JSONDecodeError) else "")
         what = "empty" if not text.strip() else "not valid JSON"
         raise RecordError(f"{path} is damaged ({what}{where}): restore it from a copy, or "
-                          "move it aside") from None
+                          "move it aside", why=f"{what}{where}") from None
     if not isinstance(data, dict):
-        raise RecordError(f"{path} is damaged (a JSON {type(data).__name__}, not an object): "
-                          "restore it from a copy, or move it aside")
+        why = f"a JSON {type(data).__name__}, not an object"
+        raise RecordError(f"{path} is damaged ({why}): restore it from a copy, or move it "
+                          "aside", why=why)
     return data
 
 

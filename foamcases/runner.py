@@ -11,8 +11,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .dictionaries import read_case
+from .caserecord import CaseRecord, InitFrom
 from .errors import RunError
 from .foamenv import foam_env
 from .history import History, entry_from_log
@@ -21,7 +22,11 @@ from .lock import case_lock
 from .logs import DIVERGED_RESIDUAL, LogState, parse_log
 from .paths import check_foam_path
 from .process import armed, interruptions, raise_pending, start, stop
+from .resolved import MARKER, mesh_done, mesh_steps
 from .spec import CaseSpec
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def require_openfoam() -> None:
@@ -312,8 +317,6 @@ def _decomposed(case: Path, np_: int) -> bool:
 def build_mesh(case: Path, spec: CaseSpec, log_fn: Callable[[str], None]) -> None:
     """blockMesh, and for the resolved family topoSet and refineMesh (foamcases.resolved);
     a mesh whose refinement did not finish (no marker) is made again from blockMesh."""
-    from .resolved import MARKER, mesh_done, mesh_steps
-
     steps = mesh_steps(spec)
     if (case / "constant/polyMesh/faces").exists() and (not steps or mesh_done(case)):
         return
@@ -322,6 +325,17 @@ def build_mesh(case: Path, spec: CaseSpec, log_fn: Callable[[str], None]) -> Non
         _run_simple(case, name, cmd, log_fn)
     if steps:
         (case / MARKER).write_text("refined\n")
+
+
+def inlet_face_centres(case: Path, spec: CaseSpec) -> np.ndarray:
+    """The inlet's face centres, (N, 3), from the case's mesh, made now if it is not there:
+    turbulentInlet is given its mean velocity per face (dictionaries.inlet_u)."""
+    from .foamio import patch_face_centres  # foamlib: only for a case with inlet turbulence
+
+    require_openfoam()
+    # The refinement does not touch the inlet's cells, but it renumbers faces.
+    build_mesh(case, spec, lambda s: None)
+    return patch_face_centres(case, "inlet")
 
 
 def check_mesh(case: Path, log_fn: Callable[[str], None]) -> int:
@@ -347,14 +361,16 @@ def run_case(
     and every process of its session are stopped; then the error is raised on (a signal as
     process.Interrupted, a KeyboardInterrupt)."""
     case = check_foam_path(case, "CASE_DIR")
-    spec, record = read_case(case)
+    record = CaseRecord.read(case)
+    spec = record.spec
     require_openfoam()
     run = _Run(case, spec, log_fn)
     with interruptions(), case_lock(case, log_fn):
         LOG_MOVED.append(run.history.log_moved)
         try:
             with armed():
-                info = _steps(case, spec, record, resume, force, progress, log_fn, run)
+                info = _steps(case, spec, record.init_from, resume, force, progress, log_fn,
+                              run)
         except KeyboardInterrupt as exc:
             name = signal.Signals(getattr(exc, "signum", signal.SIGINT)).name
             run.record("interrupted", f"interrupted by {name}", None, None)
@@ -413,7 +429,7 @@ def _result_entry(res: SolverResult, cells: int | None, np_: int, wall_s: float)
             "log": res.log.name}
 
 
-def _steps(case: Path, spec: CaseSpec, record: dict, resume: bool, force: bool,
+def _steps(case: Path, spec: CaseSpec, init: InitFrom | None, resume: bool, force: bool,
            progress: bool, log_fn: Callable[[str], None], run: _Run) -> dict:
     if has_results(case) and not resume:
         if not force:
@@ -440,7 +456,6 @@ def _steps(case: Path, spec: CaseSpec, record: dict, resume: bool, force: bool,
     if cells != spec.cells:
         raise RunError(f"mesh has {cells} cells, the generator stated {spec.cells}",
                        case / "log.checkMesh")
-    init = record.get("init_from")
     if init and not is_mapped(case):
         map_fields(case, init, _run_simple, log_fn)
     if spec.np > 1 and not _decomposed(case, spec.np):

@@ -426,3 +426,31 @@ class CaseSpec:
         if d.get("resolution") is not None:
             d["resolution"] = Resolution(**d["resolution"])
         return cls(**d)
+
+    @classmethod
+    def as_written(cls, d: dict[str, Any]) -> CaseSpec:
+        """The spec of a case an earlier version wrote, held to the types of its parameters
+        but not to today's ranges: a record of a run that was made is kept as it is (a range
+        may have narrowed since: ranks per cell count, for one)."""
+        d = dict(d)
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = set(d) - set(fields)
+        if unknown:
+            raise SpecError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
+        if d.get("resolution") is not None:
+            d["resolution"] = Resolution(**d["resolution"])
+        spec = object.__new__(cls)  # frozen, and __init__ would check the ranges
+        for name, f in fields.items():
+            v = d.get(name, f.default)
+            if not _of_type(v, str(f.type)):
+                raise SpecError(f"{name} must be of type {f.type}, got {v!r}")
+            object.__setattr__(spec, name, v)
+        return spec
+
+
+def _of_type(v: object, annotation: str) -> bool:
+    """v is of the annotated type (the names CaseSpec's fields use)."""
+    kinds = {"float": _real, "int": lambda x: isinstance(x, int) and not isinstance(x, bool),
+             "bool": lambda x: isinstance(x, bool), "str": lambda x: isinstance(x, str),
+             "None": lambda x: x is None, "Resolution": lambda x: isinstance(x, Resolution)}
+    return any(kinds[k.strip()](v) for k in annotation.split("|"))

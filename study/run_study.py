@@ -25,6 +25,7 @@ from pathlib import Path
 
 import outdirs
 from analysis.report import write_report_into
+from foamcases.caserecord import CaseRecord, InitFrom
 from foamcases.dictionaries import write_case
 from foamcases.initial import InitError, check_source
 from foamcases.lock import LockError
@@ -111,25 +112,25 @@ def run_one(run: Run, cases: Path, force: bool, reanalyse: bool = False,
         if not _finished(case):
             print(f"[{run.key}] no finished case in {cases}: skipped")
             return
-        rec = read_record(case / "case.json")
-        _publish(run, spec, case, out, rec.get("init_from"), None, None)
+        # as written: the analysis of a finished run, whose parameters met the ranges then
+        rec = CaseRecord.read(case, strict=False)
+        _publish(run, spec, case, out, rec.init_from, None, None)
         return
     if done(out) and not force:
         print(f"[{run.key}] done before: {out} (pass --force to re-run)")
         return
     init = check_source(spec, cases / run.map_from) if run.map_from else None
     print(f"[{run.key}] {run.kind}: opening {run.opening:g}, {run.model}, {spec.cells} cells, "
-          f"max Co {run.max_co:g}, T {init['T'] if init else 0:.4g} -> {run.T_2:g}"
+          f"max Co {run.max_co:g}, T {init.T if init else 0:.4g} -> {run.T_2:g}"
           + (f" from {run.map_from}" if run.map_from else ""), flush=True)
     resume = False
     if case.exists() and any(case.iterdir()):
-        rec = read_record(case / "case.json") if (case / "case.json").exists() \
-            else None
+        rec = CaseRecord.read(case) if (case / "case.json").exists() else None
         # the same model class too: a DOEM case written when DOEM was dynamicGlobalKEqn (now
         # DOEMvw) is not continued as the source's dynOneEqEddy
-        same = rec is not None and _same_flow(CaseSpec.from_dict(rec["spec"]), spec) and \
-            _same_source(rec.get("init_from"), init) and \
-            rec.get("les_model", {}).get("openfoam_type") == les_model(spec.model).foam_type
+        same = rec is not None and _same_flow(rec.spec, spec) and \
+            _same_source(rec.init_from, init) and \
+            rec.les_model.openfoam_type == les_model(spec.model).foam_type
         if same and not force:
             resume = True  # an interrupted (or finished, not yet analysed) run: continue it
         elif not force:
@@ -169,7 +170,7 @@ def status(run: Run, cases: Path, runs_dir: Path = RUNS) -> str:
     from foamcases.runner import latest_time
 
     t = latest_time(case)
-    spec = CaseSpec.from_dict(read_record(case / "case.json")["spec"])
+    spec = CaseRecord.read(case).spec
     return f"case at T = {t / spec.t_scale:.3g} (resumes)" if t else "case written"
 
 
@@ -178,21 +179,21 @@ def _finished(case: Path) -> bool:
     return rj.exists() and read_record(rj).get("status") == "finished"
 
 
-def _same_source(a: dict | None, b: dict | None) -> bool:
+def _same_source(a: InitFrom | None, b: InitFrom | None) -> bool:
     # By the source's folder name and time: a moved --cases folder is still the same study.
     if a is None or b is None:
         return a is b
-    return Path(a["case"]).name == Path(b["case"]).name and a["time"] == b["time"]
+    return Path(a.case).name == Path(b.case).name and a.time == b.time
 
 
-def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: dict | None,
+def _publish(run: Run, spec: CaseSpec, case: Path, out: Path, init: InitFrom | None,
              info: dict | None, failure: dict | None) -> None:
     """Write the run's results into a temporary sibling of out, then swap them in
     (outdirs.replacing): old results survive a crash or an interrupt, and a directory that is
     not a study run's results (no study_run.json) is never replaced."""
     extra = {"name": run.name, "mesh": run.mesh, "kind": run.kind, "scale": run.scale,
              "in_ladder": run.in_ladder, "max_co": run.max_co, "map_from": run.map_from,
-             "T_start": init["T"] if init else 0.0, "T_1": run.T_1, "T_2": run.T_2}
+             "T_start": init.T if init else 0.0, "T_1": run.T_1, "T_2": run.T_2}
     # force: the driver decided to (re)publish this run; outdirs still refuses a foreign one
     with outdirs.replacing(out, f"results of {run.key}", "study", force=True) as tmp:
         if run.kind != "stability" and failure is not None:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from foamcases.__main__ import main
+from foamcases.caserecord import CaseRecord
 from foamcases.dictionaries import DICTIONARIES, CaseExistsError, decomposition, render, write_case
 from foamcases.spec import PLANES_Z_OVER_R, CaseSpec
 
@@ -35,9 +34,9 @@ def test_every_dictionary_parses_and_holds_the_numbers(tmp_path):
     inlet = u["boundaryField"]["inlet"]
     assert inlet["type"] == "cylindricalInletVelocity"
     assert list(inlet["radialVelocity"]) == ["constant", -0.23]
-    rec = json.loads((case / "case.json").read_text())
-    assert rec["derived"]["cells"] == s.cells and rec["spec"]["Re"] == 6.5e4
-    assert CaseSpec.from_dict(rec["spec"]) == s
+    rec = CaseRecord.read(case)
+    assert rec.derived.cells == s.cells and rec.spec.Re == 6.5e4
+    assert rec.spec == s
 
 
 def test_ldoem_uses_dynamic_keqn_with_simple_filter(tmp_path):

@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from foamcases.__main__ import main
+from foamcases.caserecord import CaseRecord
 from foamcases.dictionaries import write_case
 from foamcases.runner import _run_simple, latest_time, run_case, time_dirs
 from foamcases.spec import CaseSpec
@@ -89,7 +90,7 @@ def _tree(d: Path) -> dict[str, str]:
 
 def _end_soon(case: Path, after: float) -> float:
     """Move endTime to three steps after t = after (so that a resume is short); returns it."""
-    spec = CaseSpec(**json.loads((case / "case.json").read_text())["spec"])
+    spec = CaseRecord.read(case).spec
     end = after + 3 * spec.dt_initial
     cd = case / "system/controlDict"
     cd.write_text(re.sub(r"^endTime\s+\S+;", f"endTime {end:.10g};", cd.read_text(),
@@ -112,7 +113,7 @@ def _check_resume(case: Path, root: Path) -> None:
     """run --resume continues from the latest whole write (one the signal cut while it was
     written is set aside, not deleted), and each run.json entry names the log that holds
     its steps."""
-    spec = CaseSpec(**json.loads((case / "case.json").read_text())["spec"])
+    spec = CaseRecord.read(case).spec
     times = sorted((d for d in root.iterdir() if re.fullmatch(r"[0-9.e+-]+", d.name)
                     and float(d.name) > 0), key=lambda d: float(d.name))
     whole = [d for d in times if _whole(d)]

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from foamcases.__main__ import main
-from foamcases.dictionaries import CaseExistsError, read_case, write_case
+from foamcases.caserecord import CaseRecord
+from foamcases.dictionaries import CaseExistsError, write_case
 from foamcases.initial import InitError, check_source, field_file_problem, unmapped_fields
 from foamcases.lock import LOCK_NAME, LockError, case_lock
 from foamcases.process import session_pids, start, stop
@@ -89,7 +90,7 @@ def test_force_replaces_a_case_through_a_sibling_and_a_failure_keeps_it(tmp_path
     monkeypatch.undo()
     new = write_case(CaseSpec(**{**BASE, "model": "LDOEM"}), case, force=True)
     assert new == case.resolve()
-    assert read_case(case)[0].model == "LDOEM" and not (case / "log.pisoFoam").exists()
+    assert CaseRecord.read(case).spec.model == "LDOEM" and not (case / "log.pisoFoam").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]
 
 
@@ -102,7 +103,7 @@ def test_a_case_meshed_while_written_records_its_final_path(tmp_path):
     write_case(spec, case, force=True)
     log = (case / "log.blockMesh").read_text()
     assert f"Case   : {case}\n" in log and ".new-" not in log
-    assert json.loads((case / "case.json").read_text())["name"] == "turb"
+    assert CaseRecord.read(case).name == "turb"
     assert "@{" not in (case / "0/U").read_text() and (case / "constant/polyMesh/faces").exists()
 
 
@@ -305,7 +306,7 @@ def _fake_source(tmp_path: Path) -> tuple[Path, str]:
 def test_a_cut_source_field_is_named_before_the_case_is_written(tmp_path, capsys):
     src, t = _fake_source(tmp_path)
     spec = CaseSpec(**{**BASE, "T_2": 0.3})
-    assert check_source(spec, src)["time"] == t
+    assert check_source(spec, src).time == t
     u = src / t / "U"
     whole = u.read_text()
     for cut, words in ((whole[: len(whole) // 2], "is cut short"), ("", "is empty"),

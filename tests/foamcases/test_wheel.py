@@ -3,7 +3,6 @@ and scripts are package data (foamcases/templates)."""
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import shutil
@@ -15,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from foamcases.caserecord import CaseRecord
 from foamcases.foamenv import foam_env
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,7 +73,7 @@ def test_a_wheel_install_writes_and_meshes_a_case(tmp_path):
 
     case = work / "case"
     _run([str(py), "-m", "foamcases", "new", str(case), "--mesh", "tiny"], cwd=work, env=env)
-    cells = json.loads((case / "case.json").read_text())["derived"]["cells"]
+    cells = CaseRecord.read(case).derived.cells
     _run(["blockMesh", "-case", str(case)], cwd=work, env=env)
     out = _run(["checkMesh", "-case", str(case)], cwd=work, env=env)
     assert "Mesh OK." in out
