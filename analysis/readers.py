@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from foamcases.caserecord import CaseRecord
+from foamcases.records import RecordError
 from outdirs.interrupts import deferred
 
 N_COMPONENTS = {3: "vector", 1: "scalar", 6: "symmTensor", 9: "tensor"}
@@ -72,23 +74,35 @@ def _times(folder: Path) -> list[Path]:
     return sorted(out, key=lambda d: float(d.name))
 
 
-def case_record(case: Path) -> dict:
+def read_case_record(case: Path) -> CaseRecord:
+    """The case's case.json as it was written (foamcases.caserecord: an earlier version's
+    record too, its parameters not held to today's ranges); MissingData when the case has
+    none, DamagedData naming it when it is damaged."""
     path = Path(case) / "case.json"
     if not path.exists():
         raise MissingData(f"{case}: no case.json (not a foamcases case)")
-    rec = _json(path)
-    if not all(isinstance(rec.get(k), dict) for k in ("spec", "derived")):
-        raise damaged(path, "no spec or derived section")
-    return rec
+    try:
+        return CaseRecord.read(case, strict=False)
+    except RecordError as exc:
+        raise damaged(path, exc.why) from None
 
 
-def fluid_volume(rec: dict) -> float:
+def case_record(case: Path) -> dict:
+    """read_case_record as case.json's JSON object, for the callers that index it by key
+    (analysis.report and analysis.features, analysis.convergence_report)."""
+    return read_case_record(case).to_dict()
+
+
+def fluid_volume(rec: CaseRecord | dict) -> float:
     """The fluid volume of a case from its case.json record: the inlet annulus (R to R_i,
-    height h), the cylinder from the piston to the head, and the exhaust pipe."""
-    sp, d = rec["spec"], rec["derived"]
-    R, h, R_i = sp["R"], d["h"], d["R_i"]
-    return math.pi * ((R_i**2 - R**2) * h + R**2 * (d["L_c"] - d["z_piston"])
-                      + sp["R_e"] ** 2 * sp["L_e"])
+    height h), the cylinder from the piston to the head, and the exhaust pipe. (A dict is
+    case_record's JSON form.)"""
+    if isinstance(rec, dict):
+        rec = CaseRecord.from_dict(rec, strict=False)
+    sp, d = rec.spec, rec.derived
+    R, h, R_i = sp.R, d.h, d.R_i
+    return math.pi * ((R_i**2 - R**2) * h + R**2 * (d.L_c - d.z_piston)
+                      + sp.R_e ** 2 * sp.L_e)
 
 
 def run_record(case: Path) -> dict | None:

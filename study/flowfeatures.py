@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from foamcases.spec import CaseSpec
+
 # The inputs, by name, that the feature measures need beyond the standard samples' profiles.
 INPUTS = {
     "mean_field": "3-D mean field (UMean, UPrime2Mean, kMean of the latest written time)",
@@ -29,8 +31,9 @@ INPUTS = {
     "monitor": "monitor samples over the averaging window",
 }
 # The inputs a case has only when written with the option: read from case.json's spec.
-SAMPLED = {"wall_stats": lambda spec: bool(spec.get("wall_stats")),
-           "plane_series": lambda spec: spec.get("plane_series_T") is not None}
+SAMPLED: dict[str, Callable[[CaseSpec], bool]] = {
+    "wall_stats": lambda spec: spec.wall_stats,
+    "plane_series": lambda spec: spec.plane_series_T is not None}
 SHORT = {"wall_stats": "wall statistics", "plane_series": "plane series"}
 SERIES_PLANES = ("z1", "z3")
 
@@ -199,8 +202,13 @@ class Published:
     name: str
     kind: str
     summary: dict
-    spec: dict  # case.json's spec
+    spec: CaseSpec  # its case.json's, as written (CaseRecord.read(dir, strict=False).spec)
     dir: Path
+
+    def __post_init__(self) -> None:
+        # study/make_report.py gives case.json's "spec" object as it read the file
+        if isinstance(self.spec, dict):
+            self.spec = CaseSpec.as_written(self.spec)
 
     @property
     def key(self) -> str:
@@ -253,7 +261,7 @@ KIND_RANK = {"main": 3, "ladder": 2, "extra": 1, "spinup": 0}
 
 def _plain_ldoem(run: Published, opening: float) -> bool:
     return (run.summary["model"] == "LDOEM" and math.isclose(run.summary["opening"], opening)
-            and not run.spec.get("inlet_intensity"))
+            and not run.spec.inlet_intensity)
 
 
 def finest_with(runs: list[Published], f: Feature, opening: float) -> Published | None:

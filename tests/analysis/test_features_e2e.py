@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from analysis.walls import read_wall_stats
+from foamcases.caserecord import CaseRecord
 from tests.analysis.conftest import PLANE_SERIES_T
 
 pytestmark = pytest.mark.openfoam
@@ -113,9 +114,9 @@ def test_plane_series_pod_and_core_motion(report):
     case = cases[0]
     s = summary["a100"]
     folders = sorted((case / "postProcessing/planeSeries").iterdir(), key=lambda d: float(d.name))
-    spec = json.loads((case / "case.json").read_text())["spec"]
+    spec = CaseRecord.read(case).spec
     # written from T_1 to T_2 every PLANE_SERIES_T (at the first step past each multiple)
-    assert len(folders) == pytest.approx((spec["T_2"] - spec["T_1"]) / PLANE_SERIES_T + 1, abs=1)
+    assert len(folders) == pytest.approx((spec.T_2 - spec.T_1) / PLANE_SERIES_T + 1, abs=1)
     for name in ("z1", "z3"):
         ps = read_plane_series(case, name)
         fl = ps.U - ps.U.mean(axis=0)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from analysis.readers import read_plane
+from foamcases.caserecord import CaseRecord
 
 pytestmark = pytest.mark.openfoam
 
@@ -146,7 +147,8 @@ def test_subgrid_viscosity_plane_means_agree_with_vtk_integration(report):
     cases, _, summary = report
     case = cases[0]
     s = summary[case.name]
-    nu = json.loads((case / "case.json").read_text())["derived"]["nu"]
+    rec = CaseRecord.read(case)
+    nu = rec.derived.nu
     t = next(p for p in (case / "postProcessing/planes").iterdir()
              if float(p.name) == s["sample_time"])
     for k, got in enumerate(s["nut_over_nu"]):
@@ -156,12 +158,12 @@ def test_subgrid_viscosity_plane_means_agree_with_vtk_integration(report):
         assert got > 0.0
     # On the meridional plane, by region: the inlet region's mean recomputed from the raw
     # sample with VTK's own cell centres and sizes (not the readers').
-    from analysis.report import NUT_REGIONS
+    from analysis.casemeasures import NUT_REGIONS
 
     reg = s["nut_over_nu_regions"]
     assert set(reg) == set(NUT_REGIONS) and all(v is None or v > 0.0 for v in reg.values())
     mp = pv.read(t / "meridional.vtp").compute_cell_sizes()
-    c = mp.cell_centers().points / json.loads((case / "case.json").read_text())["spec"]["R"]
+    c = mp.cell_centers().points / rec.spec.R
     r, z = np.abs(c[:, 0]), c[:, 2]
     area, nut = mp.cell_data["Area"], mp.cell_data["nutMean"] / nu
     for key, sel in (("inlet_r_gt_R", r > 1.0), ("cylinder_z_gt_2", (r <= 1.0) & (z >= 2.0))):

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from analysis import features as analysis_features
+from foamcases.caserecord import CaseRecord
 from study import flowfeatures, make_report
 from tests.study.mdtables import table_rows as _table_rows
 
@@ -44,11 +45,11 @@ def test_the_section_names_every_analysed_run_and_what_it_lacks():
     assert f"Of the {len(committed)} analysed runs" in section
     for key, cells, not_written, without in rows:
         d = committed[key]
-        spec = json.loads((d / "case.json").read_text())["spec"]
+        spec = CaseRecord.read(d, strict=False).spec
         s = json.loads((d / "summary.json").read_text())[d.name]
         assert int(cells) == s["cells"]
-        lacks = [name for name, has in (("wall statistics", spec.get("wall_stats")),
-                                        ("plane series", spec.get("plane_series_T")))
+        lacks = [name for name, has in (("wall statistics", spec.wall_stats),
+                                        ("plane series", spec.plane_series_T))
                  if not has]
         assert not_written == (", ".join(lacks) or "-"), key
         absent = [k for k in MEASURES if k not in s]

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from analysis.readers import MissingData
+from foamcases.caserecord import CaseRecord
 from foamcases.dictionaries import write_case
 from foamcases.runner import run_case
 from foamcases.spec import CaseSpec
@@ -101,7 +102,7 @@ def test_results_are_published_through_outdirs(finished, tmp_path):
     assert made_by(out) == "study" and (out / ".analysis-report").is_file()
     # the committed study's reader reads it as it reads study/runs/
     loaded = make_report.load_runs(runs)
-    cells = json.loads((finished / "case.json").read_text())["derived"]["cells"]
+    cells = CaseRecord.read(finished).derived.cells
     assert loaded[run.name].summary["cells"] == cells
     assert json.loads((out / "study_run.json").read_text())["name"] == run.name
     # what the study keeps of the report: its rules leave nothing to change

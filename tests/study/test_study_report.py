@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from foamcases.caserecord import CaseRecord
 from study import make_report
 from tests.study.mdtables import table_rows as _table_rows
 
@@ -140,7 +141,7 @@ def test_a_run_is_named_by_the_model_class_it_ran():
         for p in (STUDY / "runs" / mesh).glob("*_DOEM/case.json"):
             if not (p.parent / "summary.json").exists():  # a failed run: not in the table
                 continue
-            cls = json.loads(p.read_text())["les_model"]["openfoam_type"]
+            cls = CaseRecord.read(p.parent, strict=False).les_model.openfoam_type
             row = next(r for r in _table_rows((STUDY / "README.md").read_text(),
                                               f"{mesh} run") if r[0] == p.parent.name)
             assert row[2] == {"dynamicGlobalKEqn": "DOEMvw", "dynOneEqEddy": "DOEM"}[cls]
