@@ -1,8 +1,13 @@
-"""The error of a failed step, shared by the runner and the field mapping."""
+"""foamcases' errors: a refused parameter (the spec and the mesh modules), a failed step (the
+runner and the field mapping)."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+
+class SpecError(ValueError):
+    """A parameter out of its allowed range; the message names both."""
 
 
 class RunError(RuntimeError):

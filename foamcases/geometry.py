@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from .spec import CaseSpec
+if TYPE_CHECKING:  # the spec builds on this module (its cell count, its time step)
+    from .spec import CaseSpec
 
 VKey = tuple[str, int, int]
 
@@ -155,9 +157,7 @@ def ring_gradings(spec: CaseSpec) -> dict[str, Grading]:
 
 
 def _resolved(spec: CaseSpec) -> bool:
-    from .resolved import is_resolved
-
-    return is_resolved(spec)
+    return spec.resolved_family
 
 
 def _layer_gradings(spec: CaseSpec) -> dict[str, Grading]:
@@ -253,49 +253,18 @@ def base_cell_count(spec: CaseSpec) -> int:
     return sum(b.count for b in topology(spec).blocks)
 
 
-def cell_count(spec: CaseSpec) -> int:
-    """Cells of the final mesh (after the resolved family's local refinement)."""
-    if _resolved(spec):
-        from .resolved import refined_cell_count
-
-        return refined_cell_count(spec)
-    return base_cell_count(spec)
-
-
 def smallest_spacing(spec: CaseSpec) -> float:
-    """The smallest cell edge of the mesh, estimated from the gradings (for the time step)."""
+    """The smallest cell edge of the mesh, estimated from the gradings (for the time step);
+    the resolved family's time step is resolved.fast_flow_spacing's."""
     topo = topology(spec)
     res = spec.res
     r = topo.radii
     lengths = {"A": r[1] - r[0] * topo.square_bulge, "B": r[2] - r[1], "C": r[3] - r[2]}
     counts = {"A": res.n_ra, "B": res.n_rb, "C": res.n_rc}
     grads = ring_gradings(spec)
-    if _resolved(spec):
-        return _resolved_fast_flow_spacing(spec, topo)
     smallest = min(min(grads[k].spacings(lengths[k], counts[k])) for k in lengths)
     for layer in topo.layers:
         dz = topo.levels[layer.top] - topo.levels[layer.bottom]
         smallest = min(smallest, min(layer.grading.spacings(dz, layer.n_z)))
     smallest = min(smallest, 2.0 * r[0] / math.sqrt(2.0) / res.n_t)
     return smallest
-
-
-def _resolved_fast_flow_spacing(spec: CaseSpec, topo: Topology) -> float:
-    """The resolved family's time-step length: the smallest cell where the flow is fast, the
-    exhaust pipe and the cylinder's top below it (core square, ring A's tangential width, the
-    axial cells at the head). The refined zones' cells are half the base size, but the flow
-    there is 3-5 times slower than the pipe's peak (docs/mesh.md), so they do not count.
-    Scaled by resolved.COURANT_SCALE, calibrated on res3's measured peak Courant number."""
-    from .resolved import COURANT_SCALE
-
-    res = spec.res
-    r = topo.radii
-    square = 2.0 * r[0] / math.sqrt(2.0) / res.n_t
-    tangential = 0.5 * math.pi * r[1] / res.n_t
-    layers = {layer.name: layer for layer in topo.layers}
-    axial = []
-    for name, end in (("cyl", -1), ("exh", 0)):
-        layer = layers[name]
-        dz = topo.levels[layer.top] - topo.levels[layer.bottom]
-        axial.append(layer.grading.spacings(dz, layer.n_z)[end])
-    return COURANT_SCALE * min(square, tangential, *axial)

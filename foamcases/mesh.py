@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .geometry import Topology, topology
+from .resolved import MARKER, mesh_steps
 from .spec import CaseSpec
 
 
@@ -41,8 +42,6 @@ def blockmesh_fields(spec: CaseSpec) -> dict[str, str]:
 def allrun_mesh_step(spec: CaseSpec) -> str:
     """Allrun's meshing lines: blockMesh, then the resolved family's refinement. A marker
     file says the refinement finished: a mesh left half-made by a killed run is redone."""
-    from .resolved import MARKER, mesh_steps
-
     steps = mesh_steps(spec)
     if not steps:
         return "[ -f constant/polyMesh/faces ] || step blockMesh blockMesh"

@@ -4,6 +4,7 @@ R is the cylinder radius, T_0 a mapped case's start."""
 
 from __future__ import annotations
 
+from .resolution import RESOLUTION_MAX
 from .spec import (
     ALL_MODELS,
     CELLS_PER_RANK_MIN,
@@ -13,7 +14,6 @@ from .spec import (
     MAX_CELLS,
     MAX_STEPS,
     PRESETS,
-    RESOLUTION_MAX,
     SCALE_RANGE,
 )
 

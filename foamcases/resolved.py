@@ -21,8 +21,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .spec import RESOLVED_PRESETS, CaseSpec, Resolution, SpecError
+from .errors import SpecError
+from .geometry import base_cell_count, ring_gradings, topology
+from .resolution import Resolution
+
+if TYPE_CHECKING:  # the spec builds on this module (its resolution, cells and time step)
+    from .spec import CaseSpec
 
 
 @dataclass(frozen=True)
@@ -57,7 +64,7 @@ LEVELS: dict[str, tuple[int, ...]] = {
     "res2": (11, 6, 6, 6, 6, 8, 48, 8),
     "res3": (15, 8, 8, 8, 8, 11, 64, 11),
 }
-assert tuple(LEVELS) == RESOLVED_PRESETS
+RESOLVED_PRESETS = tuple(LEVELS)
 
 
 def is_resolved(spec: CaseSpec) -> bool:
@@ -117,8 +124,6 @@ class Selection:
 
 def selection(spec: CaseSpec, zones: Zones = ZONES) -> Selection:
     """The cells both zones select, from the block structure and its gradings."""
-    from .geometry import ring_gradings, topology
-
     topo = topology(spec)
     res = spec.res
     radii = topo.radii
@@ -164,8 +169,6 @@ def _block_ring(block) -> str:
 
 def core_labels(spec: CaseSpec, zones: Zones = ZONES) -> list[int]:
     """blockMesh's cell labels of the core zone: blocks in order, i fastest, then j, then k."""
-    from .geometry import topology
-
     topo = topology(spec)
     offsets = [0]
     for block in topo.blocks:
@@ -189,8 +192,6 @@ BAND_SPLIT = 8
 
 def refined_cell_count(spec: CaseSpec, zones: Zones = ZONES) -> int:
     """Cells after refinement: the base's, plus the children of every selected cell."""
-    from .geometry import base_cell_count
-
     sel = selection(spec, zones)
     return (base_cell_count(spec) + (CORE_SPLIT - 1) * sel.core_count
             + (BAND_SPLIT - 1) * sel.band_count)
@@ -269,6 +270,24 @@ MARKER = ".mesh_refined"
 
 
 def mesh_done(case) -> bool:
-    from pathlib import Path
-
     return (Path(case) / MARKER).exists()
+
+
+def fast_flow_spacing(spec: CaseSpec) -> float:
+    """The resolved family's time-step length: the smallest cell where the flow is fast, the
+    exhaust pipe and the cylinder's top below it (core square, ring A's tangential width, the
+    axial cells at the head). The refined zones' cells are half the base size, but the flow
+    there is 3-5 times slower than the pipe's peak (docs/mesh.md), so they do not count.
+    Scaled by COURANT_SCALE, calibrated on res3's measured peak Courant number."""
+    topo = topology(spec)
+    res = spec.res
+    r = topo.radii
+    square = 2.0 * r[0] / math.sqrt(2.0) / res.n_t
+    tangential = 0.5 * math.pi * r[1] / res.n_t
+    layers = {layer.name: layer for layer in topo.layers}
+    axial = []
+    for name, end in (("cyl", -1), ("exh", 0)):
+        layer = layers[name]
+        dz = topo.levels[layer.top] - topo.levels[layer.bottom]
+        axial.append(layer.grading.spacings(dz, layer.n_z)[end])
+    return COURANT_SCALE * min(square, tangential, *axial)

@@ -12,11 +12,22 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .errors import SpecError
+from .geometry import base_cell_count, smallest_spacing
+from .resolution import Resolution
+from .resolved import (
+    RESOLVED_PRESETS,
+    base_resolution,
+    fast_flow_spacing,
+    is_resolved,
+    refined_cell_count,
+)
+
 MODELS = ("OEM", "DOEM", "LDOEM", "MSM")  # the study's four (DOEM: OpenFOAM 1.6 dynOneEqEddy)
 # Every --model choice: the four and DOEMvw, the volume-weighted DOEM variant (foamcases/models.py).
 ALL_MODELS = MODELS + ("DOEMvw",)
-# The resolved family (foamcases/resolved.py): a coarse base refined where the flow is measured.
-RESOLVED_PRESETS = ("res1", "res2", "res3")
+# RESOLVED_PRESETS: the resolved family (foamcases/resolved.py), a coarse base refined where
+# the flow is measured.
 PRESETS = ("tiny", "coarse", "medium", "paper") + RESOLVED_PRESETS
 
 # The sampled planes and lines (docs/analysis.md), in units of R.
@@ -29,15 +40,10 @@ MONITOR_OVER_R = (0.27, 0.0, 0.55)
 U_PEAK_FACTOR = 1.77
 
 
-class SpecError(ValueError):
-    """A parameter out of its allowed range; the message names both."""
-
-
 # Ranges of the scales, lengths, counts and times; every refusal states its range.
 SCALE_RANGE = (1e-6, 1e6)  # R and V_b: any unit system whose numbers 10 digits write exactly
 L_C_MAX_OVER_R = 100.0
 L_E_MAX_OVER_R = 50.0
-RESOLUTION_MAX = 100_000  # cells along one block edge
 # OpenFOAM's labels are 32-bit and a hex mesh has about 3 faces per cell: the face count
 # reaches 2^31 - 1 at about 7e8 cells.
 MAX_CELLS = 700_000_000
@@ -47,55 +53,6 @@ CELLS_PER_RANK_MIN = 1000
 MAX_STEPS = 100_000_000
 # A fixed dt below this Courant number at the peak speed is a typo, not a choice.
 CO_MIN = 1e-3
-
-
-@dataclass(frozen=True)
-class Resolution:
-    """Cells of the block structure (see geometry.py for the topology).
-
-    n_t: cells along a quarter of the circumference (and along a side of the core square);
-    n_ra, n_rb, n_rc: radial cells of the rings core->R_e, R_e->R, R->R_i;
-    n_zl, n_zp, n_zc, n_ze: axial cells of the lower inlet annulus (below the piston top, only
-    when opening < 1), the port layer, the cylinder and the exhaust pipe.
-    """
-
-    n_t: int
-    n_ra: int
-    n_rb: int
-    n_rc: int
-    n_zl: int
-    n_zp: int
-    n_zc: int
-    n_ze: int
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-                raise SpecError(f"resolution.{f.name} must be an integer >= 1, got {v!r}")
-            if v > RESOLUTION_MAX:
-                raise SpecError(f"resolution.{f.name} must be an integer in [1, "
-                                f"{RESOLUTION_MAX}], got {v!r}")
-        if self.n_t < 2:
-            raise SpecError(f"resolution.n_t must be >= 2, got {self.n_t}")
-
-    @classmethod
-    def from_scale(cls, n: float, spec: CaseSpec) -> Resolution:
-        """A resolution of about n cells per R in the cylinder, the same shape for every preset."""
-
-        def c(x: float) -> int:
-            return max(1, round(x))
-
-        return cls(
-            n_t=max(2, c(1.0 * n)),
-            n_ra=c(0.35 * n),
-            n_rb=c(0.5 * n),
-            n_rc=c(0.45 * n),
-            n_zl=c(0.5 * n * spec.port_height * (1.0 - spec.opening)),
-            n_zp=c(0.75 * n * spec.port_height * spec.opening),
-            n_zc=c(0.55 * n * spec.L_c),
-            n_ze=c(0.45 * n * spec.L_e),
-        )
 
 
 # Cells per R for each preset; chosen so the cell counts land in the ranges below
@@ -343,8 +300,6 @@ class CaseSpec:
         if self.resolution is not None:
             return self.resolution
         if self.mesh in RESOLVED_PRESETS:
-            from .resolved import base_resolution
-
             return base_resolution(self.mesh, self)
         return Resolution.from_scale(PRESET_SCALE[self.mesh] / self.R, self)
 
@@ -353,17 +308,19 @@ class CaseSpec:
         return "custom" if self.resolution is not None else self.mesh
 
     @property
-    def cells(self) -> int:
-        from .geometry import cell_count
+    def resolved_family(self) -> bool:
+        """Meshed as the resolved family: a base refined in zones (foamcases.resolved)."""
+        return is_resolved(self)
 
-        return cell_count(self)
+    @property
+    def cells(self) -> int:
+        """Cells of the final mesh (after the resolved family's local refinement)."""
+        return refined_cell_count(self) if self.resolved_family else base_cell_count(self)
 
     @property
     def delta_min(self) -> float:
         """An estimate of the smallest cell size (graded), for the time-step estimate."""
-        from .geometry import smallest_spacing
-
-        return smallest_spacing(self)
+        return fast_flow_spacing(self) if self.resolved_family else smallest_spacing(self)
 
     @property
     def dt_initial(self) -> float:

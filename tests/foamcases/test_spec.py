@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from foamcases.geometry import Grading, cell_count, topology
+from foamcases.geometry import Grading, topology
 from foamcases.spec import CaseSpec, Resolution, SpecError
 
 
@@ -83,9 +83,9 @@ def test_cell_count_is_the_sum_over_the_layers():
     ring = {k: 4 * r.n_t * n for k, n in (("A", r.n_ra), ("B", r.n_rb), ("C", r.n_rc))}
     expect = (r.n_zl * ring["C"] + r.n_zp * (core + ring["A"] + ring["B"] + ring["C"])
               + r.n_zc * (core + ring["A"] + ring["B"]) + r.n_ze * (core + ring["A"]))
-    assert cell_count(s) == expect
+    assert s.cells == expect
     s1 = CaseSpec(resolution=r, opening=1.0)  # no lower annulus layer
-    assert cell_count(s1) == expect - r.n_zl * ring["C"]
+    assert s1.cells == expect - r.n_zl * ring["C"]
 
 
 def test_piston_level_and_layers():
