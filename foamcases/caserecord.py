@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -168,8 +169,12 @@ def _text(v: object) -> bool:
     return isinstance(v, str)
 
 
-def _get(data: dict[str, Any], key: str, path: Path, ok, what: str,
+Check = Callable[[object], bool]
+
+
+def _get(data: dict[str, Any], key: str, path: Path, ok: Check, what: str,
          where: str = "") -> Any:
+    """data[key] when ok says it is what; where: the enclosing object's name and a dot."""
     name = f"{where}{key}"
     if key not in data:
         raise _refuse(path, f'no "{name}"')
@@ -184,7 +189,7 @@ def _short(value: object) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _numbers(ok, n: int | None = None):
+def _numbers(ok: Check, n: int | None = None) -> Check:
     return lambda v: (isinstance(v, list) and all(ok(x) for x in v)
                       and (n is None or len(v) == n))
 
