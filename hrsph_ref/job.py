@@ -104,7 +104,8 @@ def run_time_step(case: Any, cp: Any, sp: Any) -> tuple[float, str]:
     from . import timestep as ts
     from .equations import smagorinsky_viscosity, strain_rate
     from .interpolation import node_positions
-    from .solver import State, mesh_fields
+    from .solver import mesh_fields
+    from .state import State
 
     phys = case.physics(cp)
     small = _small(cp)

@@ -10,7 +10,8 @@ How each term is realised:
   not move particles or change mass), so its exact solution
   u = U_o + (u - U_o) exp(-chi dt / (eta rho)) is used for half a step before and half a step
   after the Runge-Kutta step of the other terms (on the particles, which sit on the nodes
-  after remeshing). The factor is in [0, 1] for any dt / eta: the step is not limited by eta.
+  after remeshing; solver.advance). The factor is in [0, 1] for any dt / eta: the step is
+  not limited by eta.
   Treated explicitly in RK3 instead (``scheme="explicit"``), the step must satisfy
   dt chi / (eta rho) <= 2.51 (RK3's real-axis limit), which is a test.
   Splitting error: in the solid the slip u - U_o is set by the force balance with the
@@ -40,10 +41,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import operators as op
-from .equations import acceleration, pressure
 from .geometry import MASKS, check_band, check_mask
-from .integrators import get_integrator
-from .interpolation import m2p, p2m, remesh
+from .interpolation import m2p
 from .params import Physics, SolverParams
 
 Array = NDArray[np.float64]
@@ -151,7 +150,7 @@ def relax(u: Array, u_o: Array, rate: Array, dt: float) -> Array:
     return u_o + (u - u_o) * np.exp(-rate * dt)
 
 
-def _at_particles(x: Array | None, f: Array, h: float, sp: SolverParams) -> Array:
+def at_particles(x: Array | None, f: Array, h: float, sp: SolverParams) -> Array:
     """Mesh field(s) at the particles; x None: the particles sit on the nodes."""
     if x is None:
         return f.reshape(f.shape[0], -1)
@@ -173,10 +172,10 @@ def relax_at(f: Array, u: Array, m: Array, pen: Penalty, phys: Physics, dt: floa
     return new, (u - new) @ m
 
 
-def _penalise(x: Array | None, u: Array, m: Array, pen: Penalty, phys: Physics,
+def penalise(x: Array | None, u: Array, m: Array, pen: Penalty, phys: Physics,
               sp: SolverParams, dt: float) -> tuple[Array, Array]:
     """Half a step of the exact penalty update; returns (u, momentum removed (d,))."""
-    return relax_at(_at_particles(x, penalty_fields(pen), phys.h, sp), u, m, pen, phys, dt)
+    return relax_at(at_particles(x, penalty_fields(pen), phys.h, sp), u, m, pen, phys, dt)
 
 
 def mesh_rhs_fields(pen: Penalty, a: Array, um: Array, h: float, sp: SolverParams) -> Array:
@@ -205,80 +204,6 @@ def particle_rhs(f: Array, u: Array, m: Array, pen: Penalty, dim: int, cell: flo
         rate = np.clip(f[k], 0.0, 1.0) / (pen.eta * m / cell)
         a_p = a_p - rate * (u - f[k + 1:k + 1 + dim])
     return a_p, mdot
-
-
-def stage_rhs(phys: Physics, sp: SolverParams, pen: Penalty, on_nodes: bool):
-    """d(x, u, m)/dt of everything but the (split) penalty term; with ``pen.scheme ==
-    'explicit'`` the penalty is included here instead."""
-    from .solver import Instability  # the solver imports this module lazily: no cycle
-
-    h, dim, shape = phys.h, phys.dim, phys.shape
-    cell = h**dim
-    calls = [0]
-
-    def rhs(t: float, y: list[Array]) -> list[Array]:
-        x, u, m = y
-        identity = on_nodes and calls[0] == 0
-        calls[0] += 1
-        q = np.concatenate([m[None], m[None] * u])
-        mesh = q.reshape((dim + 1, *shape)) if identity else p2m(
-            x, q, shape, h, sp.kernel, sp.backend)
-        mass = mesh[0]
-        mmin = float(mass.min())
-        if not math.isfinite(mmin):
-            raise Instability("NaN or infinite mass on the mesh")
-        if mmin <= 0.0:
-            raise Instability(f"density went negative on the mesh (min mass {mmin:.3g})")
-        rho = mass / cell
-        um = mesh[1:] / mass
-        a, _ = acceleration(rho, um, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
-                            sp.model, sp.cs, sp.backend, sp.fd_order)
-        f = _at_particles(None if identity else x, mesh_rhs_fields(pen, a, um, h, sp), h, sp)
-        return [u, *particle_rhs(f, u, m, pen, dim, cell)]
-
-    return rhs
-
-
-def advance(state, phys: Physics, sp: SolverParams, dt: float, gnorm: float, pen: Penalty,
-            filter_scale: float = 1.0):
-    """One penalised step: P(dt/2), RK3 of the rest, remeshing if due, P(dt/2) (Strang).
-    Under mpirun the ranks step their slabs of the mesh (hrsph_ref/parallel), each with its
-    slab of the solids, and the drag is the sum over the ranks."""
-    from .parallel import session as parallel_session
-    from .solver import Instability, State, filter_strength
-
-    if (slabs := parallel_session.active()) is not None:
-        return slabs.advance(state, phys, sp, dt, gnorm, filter_scale, pen)
-
-    on_nodes = state.since_remesh == 0
-    u, m = state.u, state.m
-    removed = np.zeros(phys.dim)
-    if pen.scheme == "exact":
-        u, removed = _penalise(None if on_nodes else state.x, u, m, pen, phys, sp, 0.5 * dt)
-    rhs = stage_rhs(phys, sp, pen, on_nodes)
-    with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
-        x, u, m = get_integrator(sp.integrator)([state.x, u, m], state.t, dt, rhs)
-    if not (np.isfinite(x).all() and np.isfinite(u).all() and np.isfinite(m).all()):
-        raise Instability("NaN or infinite particle position, velocity or mass")
-    if not m.min() > 0.0:
-        raise Instability(f"a particle mass went negative (min {m.min():.3g})")
-    strain = state.strain + dt * gnorm
-    since = state.since_remesh + 1
-    due = since >= sp.remesh_every or (
-        sp.remesh_distortion is not None and strain >= sp.remesh_distortion
-    )
-    if due:
-        x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend,
-                         filter_strength(sp, phys, dt * since, filter_scale),
-                         sp.filter_order, sp.remesh_kernel)
-        if not m.min() > 0.0:
-            raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
-        strain, since = 0.0, 0
-    if pen.scheme == "exact":
-        u, more = _penalise(None if since == 0 else x, u, m, pen, phys, sp, 0.5 * dt)
-        removed = removed + more
-    pen.drag = removed / dt
-    return State(state.t + dt, state.step + 1, x, u, m, strain, since)
 
 
 def mesh_drag(u_mesh: Array, rho_mesh: Array, pen: Penalty, h: float) -> Array:

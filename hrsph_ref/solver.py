@@ -3,7 +3,10 @@ checkpoints, progress, and the run directory's files.
 
 One stage: particle to mesh (mass, impulse), mesh velocity, density and pressure, the mesh
 acceleration, mesh to particle, and the integrator's update of positions and velocities.
-After the step the particles are remeshed with M'4 (every step by default).
+After the step the particles are remeshed with M'4 (every step by default). A penalised
+case's solids (hrsph_ref/penalisation.py) are terms of the same stage and step: the explicit
+penalty, the body force and the porosity factor's mass rate in the stage, the exact penalty
+as half steps around it (Strang splitting).
 """
 
 from __future__ import annotations
@@ -22,41 +25,24 @@ from numpy.typing import NDArray
 
 from outdirs import interrupts
 
-from . import diagnostics, output, process, rundir
+from . import diagnostics, output, penalisation, process, rundir
 from . import operators as op
 from . import timestep as ts
 from .cases.base import Case, Snapshot, run_verdict
 from .equations import acceleration, pressure, smagorinsky_viscosity, strain_rate
 from .filters import remesh_strength
 from .integrators import get_integrator
-from .interpolation import kernel_threads, m2p, node_positions, p2m, remesh
+from .interpolation import kernel_threads, node_positions, p2m, remesh
 from .parallel import session as parallel_session
 from .params import MIN_N, Physics, SolverParams
+from .penalisation import Penalty
 from .progress import bar as progress_bar
 from .resources import check_memory
+from .state import Instability, State
 
 Array = NDArray[np.float64]
 # Parameters a resumed run may change; everything else must match the checkpoint.
 RESUMABLE_CHANGES = frozenset({"t_end", "checkpoint_every", "backend"})
-
-
-class Instability(RuntimeError):
-    """The run cannot go on; ``reason`` says why, in words for the user."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
-@dataclass
-class State:
-    t: float
-    step: int
-    x: Array  # (d, N) positions
-    u: Array  # (d, N) velocities
-    m: Array  # (N,) masses
-    strain: float = 0.0  # sum of dt |grad u| since the last remesh
-    since_remesh: int = 0  # steps since the last remesh; 0: the particles sit on the nodes
 
 
 # ----------------------------------------------------------------------------- one step
@@ -72,8 +58,12 @@ def mesh_fields(state: State, phys: Physics, sp: SolverParams) -> tuple[Array, A
     return mesh[0], mesh[1:] / mesh[0]
 
 
-def stage_rhs(phys: Physics, sp: SolverParams, m: Array, on_nodes: bool = False):
-    """The right-hand side d(x, u)/dt of the integrator for particles of masses m.
+def stage_rhs(phys: Physics, sp: SolverParams, m: Array, on_nodes: bool = False,
+              pen: Penalty | None = None):
+    """The right-hand side of the integrator: d(x, u)/dt for particles of masses m, or with
+    ``pen`` d(x, u, m)/dt (the masses in the integrated state; m unused), the body force,
+    the porosity factor's mass rate and the explicit penalty added (penalisation.
+    mesh_rhs_fields, particle_rhs); the exact penalty is split off, in advance.
 
     ``on_nodes``: the first call is at the start of the step and the particles sit on the
     nodes, where both interpolations are the identity (every RK3 scheme here evaluates its
@@ -84,10 +74,11 @@ def stage_rhs(phys: Physics, sp: SolverParams, m: Array, on_nodes: bool = False)
     calls = [0]
 
     def rhs(t: float, y: list[Array]) -> list[Array]:
-        x, u = y
+        x, u = y[:2]
+        mp = m if pen is None else y[2]
         identity = on_nodes and calls[0] == 0
         calls[0] += 1
-        q = np.concatenate([m[None], m[None] * u])
+        q = np.concatenate([mp[None], mp[None] * u])
         if identity:
             mesh = q.reshape((dim + 1, *shape))
         else:
@@ -99,14 +90,17 @@ def stage_rhs(phys: Physics, sp: SolverParams, m: Array, on_nodes: bool = False)
         if mmin <= 0.0:
             raise Instability(f"density went negative on the mesh (min mass {mmin:.3g})")
         rho = mass / cell
+        um = mesh[1:] / mass
         # (the largest nu_t is not needed here: step_limits computes it for the time step)
         a, _ = acceleration(
-            rho, mesh[1:] / mass, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
+            rho, um, pressure(rho, phys.c, phys.rho0, phys.p0), h, phys.mu,
             sp.model, sp.cs, sp.backend, sp.fd_order,
         )
-        if identity:
-            return [u, a.reshape(dim, -1)]
-        return [u, m2p(x, a, h, sp.kernel, sp.backend)]
+        fields = a if pen is None else penalisation.mesh_rhs_fields(pen, a, um, h, sp)
+        f = penalisation.at_particles(None if identity else x, fields, h, sp)
+        if pen is None:
+            return [u, f]
+        return [u, *penalisation.particle_rhs(f, u, mp, pen, dim, cell)]
 
     return rhs
 
@@ -155,28 +149,48 @@ def choose_dt(state: State, phys: Physics, sp: SolverParams,
 
 def advance(
     state: State, phys: Physics, sp: SolverParams, dt: float, gnorm: float,
-    filter_scale: float = 1.0,
+    filter_scale: float = 1.0, pen: Penalty | None = None,
 ) -> State:
     """One time step of the integrator, then remeshing if it is due.
 
     ``filter_scale`` < 1 for a step shortened to land on the end time: with
     ``filter_scaling = "step"`` the filter acts per remesh, so a short step gets a
     proportionally weaker one (else -dE/dt spikes there); the time scaling has it already.
-    Under mpirun the ranks step their slabs of the mesh (hrsph_ref/parallel).
+    ``pen``: the solids of a penalised case. The exact scheme is Strang splitting, P(dt/2)
+    before the integrator and P(dt/2) after the remeshing; the explicit one and the porosity
+    factor are terms of stage_rhs, which then integrates the masses too. The momentum the
+    penalty removed per unit time is left in ``pen.drag``.
+    Under mpirun the ranks step their slabs of the mesh (hrsph_ref/parallel), each with its
+    slab of the solids, and the drag is the sum over the ranks.
     """
     if (slabs := parallel_session.active()) is not None:
-        return slabs.advance(state, phys, sp, dt, gnorm, filter_scale)
-    rhs = stage_rhs(phys, sp, state.m, on_nodes=state.since_remesh == 0)
+        return slabs.advance(state, phys, sp, dt, gnorm, filter_scale, pen)
+    on_nodes = state.since_remesh == 0
+    split = pen is not None and pen.scheme == "exact"
+    u, m = state.u, state.m
+    removed = np.zeros(phys.dim)
+    if split:
+        u, removed = penalisation.penalise(None if on_nodes else state.x, u, m, pen, phys,
+                                           sp, 0.5 * dt)
+    rhs = stage_rhs(phys, sp, m, on_nodes, pen)
     with np.errstate(all="ignore"):  # overflow shows up as NaN, checked below
-        x, u = get_integrator(sp.integrator)([state.x, state.u], state.t, dt, rhs)
-    if not (np.isfinite(x).all() and np.isfinite(u).all()):
-        raise Instability("NaN or infinite particle position or velocity")
+        if pen is None:
+            x, u = get_integrator(sp.integrator)([state.x, u], state.t, dt, rhs)
+        else:
+            x, u, m = get_integrator(sp.integrator)([state.x, u, m], state.t, dt, rhs)
+    if pen is None:
+        if not (np.isfinite(x).all() and np.isfinite(u).all()):
+            raise Instability("NaN or infinite particle position or velocity")
+    else:
+        if not (np.isfinite(x).all() and np.isfinite(u).all() and np.isfinite(m).all()):
+            raise Instability("NaN or infinite particle position, velocity or mass")
+        if not m.min() > 0.0:
+            raise Instability(f"a particle mass went negative (min {m.min():.3g})")
     strain = state.strain + dt * gnorm
     since = state.since_remesh + 1
     due = since >= sp.remesh_every or (
         sp.remesh_distortion is not None and strain >= sp.remesh_distortion
     )
-    m = state.m
     if due:
         x, m, u = remesh(x, m, u, phys.shape, phys.h, sp.backend,
                          filter_strength(sp, phys, dt * since, filter_scale),
@@ -184,6 +198,12 @@ def advance(
         if not m.min() > 0.0:
             raise Instability(f"density went negative in remeshing (min mass {m.min():.3g})")
         strain, since = 0.0, 0
+    if split:
+        u, more = penalisation.penalise(None if since == 0 else x, u, m, pen, phys, sp,
+                                        0.5 * dt)
+        removed = removed + more
+    if pen is not None:
+        pen.drag = removed / dt
     return State(state.t + dt, state.step + 1, x, u, m, strain, since)
 
 
@@ -226,7 +246,7 @@ class Run:
 
 
 def _row(case: Case, cp: Any, phys: Physics, sp: SolverParams, state: State, dt: float,
-         binding: str, pen: Any = None) -> dict[str, Any]:
+         binding: str, pen: Penalty | None = None) -> dict[str, Any]:
     snap = snapshot(state, phys, sp)
     row: dict[str, Any] = {
         "t": state.t,
@@ -364,13 +384,6 @@ def _run(case: Case, cp: Any, sp: SolverParams, phys: Physics, t_end: float, out
         state, rn = State(0.0, 0, x, u, m, since_remesh=int(off)), Run()
     check_forced_dt(phys, sp, state)
     pen = case.penalty(cp, phys) if case.penalty is not None else None
-    step_fn = advance
-    if pen is not None:
-        from . import penalisation
-
-        def step_fn(state, phys, sp, dt, gnorm, filter_scale=1.0):
-            return penalisation.advance(state, phys, sp, dt, gnorm, pen, filter_scale)
-
     extra = pen.limits(phys, sp) if pen is not None else None
     if not resume:
         out = rundir.fresh(out, force)
@@ -394,7 +407,7 @@ def _run(case: Case, cp: Any, sp: SolverParams, phys: Physics, t_end: float, out
                     raise Instability(f"time step collapsed to {dt_full:.3g} (binding: {name} "
                                       "limit)")
                 dt = min(dt_full, t_end - state.t)
-                state = step_fn(state, phys, sp, dt, gnorm, filter_scale=dt / dt_full)
+                state = advance(state, phys, sp, dt, gnorm, dt / dt_full, pen)
                 rn.binding[name] += 1
                 rn.remeshes += state.since_remesh == 0
                 row = _row(case, cp, phys, sp, state, dt, name, pen)

@@ -10,8 +10,8 @@ sits on a node of its own slab, and particles that were not remeshed (``remesh_e
 move to the neighbour owning their nearest node (step.migrate), as rank 0 reckons from the
 gathered state (step.owners) to put them back in order. Rank 0 hands particles out only to
 ranks that do not hold them (the first step, a resumed run). The gather itself is for the
-records, which rank 0 takes after every step. A penalised case's step
-(penalisation.advance) comes here with its Penalty: at the first step rank 0 sends every rank
+records, which rank 0 takes after every step. A penalised case's step (solver.advance
+with pen) comes here with its Penalty: at the first step rank 0 sends every rank
 its extended slab of the solids, which the ranks keep for the run, and the drag, summed over
 the ranks, is set on rank 0's Penalty for the records.
 
@@ -33,6 +33,7 @@ from outdirs import interrupts
 from .. import process
 from ..interpolation import node_positions
 from ..params import Physics, SolverParams
+from ..state import Instability, State
 from .decomposition import Slab, check_ranks, ghost_width
 from .step import Particles, advance, gradient_maxima, migrate, owners, slab_penalty
 
@@ -157,9 +158,9 @@ class Decomposed:
 
     def advance(self, state: Any, phys: Physics, sp: SolverParams, dt: float, gnorm: float,
                 filter_scale: float = 1.0, pen: Any = None) -> Any:
-        """solver.advance, or with ``pen`` penalisation.advance (whose drag, summed over the
-        ranks, is set on pen), of ``state`` over every rank's slab."""
-        from ..solver import State, filter_strength
+        """solver.advance of ``state`` over every rank's slab; with ``pen`` the drag, summed
+        over the ranks, is set on pen."""
+        from ..solver import filter_strength  # the solver imports this module
 
         comm = self.comm
         slab = make_slab(comm, phys, sp)  # a refusal here is rank 0's ValueError
@@ -216,8 +217,6 @@ def serve() -> int:
 
     A stop signal is rank 0's to handle (it writes the checkpoint and the summary after the
     step under way, which needs these ranks), so it is ignored here."""
-    from ..solver import Instability
-
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
     comm = _comm()

@@ -1,6 +1,6 @@
-"""One time step of a rank's slab: the serial step (solver.stage_rhs, solver.advance, and
-for a penalised case penalisation.stage_rhs and penalisation.advance) with the scatter folded
-into the owners and the ghosts filled before the operators and the gathers.
+"""One time step of a rank's slab: the serial step (solver.stage_rhs and solver.advance, with
+or without a penalty) with the scatter folded into the owners and the ghosts filled before
+the operators and the gathers.
 
 A penalised case's solids (chi, U_o, the body force) do not move: each rank holds them on its
 extended slab, ghosts included (slab_penalty), so the penalty needs no exchange; the momentum
@@ -28,6 +28,7 @@ from ..filters import high_order_filter
 from ..integrators import get_integrator
 from ..interpolation import m2p, p2m
 from ..params import Physics, SolverParams
+from ..state import Instability
 from .decomposition import MAX_OFFSET, Slab, fill, fold
 
 Array = NDArray[np.float64]
@@ -91,15 +92,9 @@ def _flags(comm: Any, *values: float) -> Array:
     return out
 
 
-def _instability(reason: str) -> Exception:
-    from ..solver import Instability
-
-    return Instability(reason)
-
-
 def _left_slab(comm: Any, slab: Slab, xl: Array, h: float) -> None:
     if _flags(comm, 0.0 if slab.inside(xl, h) else 1.0)[0] > 0.0:
-        raise _instability(f"a particle moved more than {MAX_OFFSET - 0.5:g} cell in one step, "
+        raise Instability(f"a particle moved more than {MAX_OFFSET - 0.5:g} cell in one step, "
                            "beyond the ghost planes of its MPI rank's slab")
 
 
@@ -127,9 +122,9 @@ def _check_mass(comm: Any, slab: Slab, mass: Array) -> None:
     bad, neg = _flags(comm, 0.0 if math.isfinite(mmin) else 1.0,
                       -mmin if math.isfinite(mmin) else 0.0)
     if bad > 0.0:
-        raise _instability("NaN or infinite mass on the mesh")
+        raise Instability("NaN or infinite mass on the mesh")
     if -neg <= 0.0:
-        raise _instability(f"density went negative on the mesh (min mass {-neg:.3g})")
+        raise Instability(f"density went negative on the mesh (min mass {-neg:.3g})")
 
 
 def _at_particles(slab: Slab, xl: Array | None, f: Array, h: float, sp: SolverParams) -> Array:
@@ -155,8 +150,8 @@ def _stage_mesh(comm: Any, slab: Slab, part: Particles, x: Array, q: Array, iden
 
 def stage_rhs(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Particles,
               pen: Any = None):
-    """solver.stage_rhs on the slab, d(x, u)/dt; with ``pen`` (the solids on the extended
-    slab) penalisation.stage_rhs, d(x, u, m)/dt."""
+    """solver.stage_rhs on the slab: d(x, u)/dt, or with ``pen`` (the solids on the extended
+    slab) d(x, u, m)/dt."""
     from .. import penalisation
 
     h, dim = phys.h, phys.dim
@@ -196,7 +191,7 @@ def slab_penalty(pen: Any, slab: Slab) -> Any:
 
 def _relax(slab: Slab, part: Particles, pen: Any, phys: Physics, sp: SolverParams,
            dt: float) -> tuple[Particles, Array]:
-    """penalisation._penalise on the slab: (particles, the momentum they lost (d,))."""
+    """penalisation.penalise on the slab: (particles, the momentum they lost (d,))."""
     from ..penalisation import penalty_fields, relax_at
 
     xl = None if part.on_nodes else slab.local_positions(part.x, part.shift)
@@ -224,7 +219,7 @@ def remesh(comm: Any, slab: Slab, part: Particles, h: float, sp: SolverParams,
 def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Particles, t: float,
             dt: float, strain: float, since: int, strength: float, pen: Any = None
             ) -> tuple[Particles, float, int, Array | None]:
-    """solver.advance on the slab, or with ``pen`` (slab_penalty) penalisation.advance:
+    """solver.advance on the slab, with ``pen`` (slab_penalty) or without:
     (particles, strain, steps since the last remesh, the drag: the momentum the penalty
     removed per unit time, summed over the ranks; None without pen). ``strain`` is the
     accumulated strain with this step's included; ``strength`` the filter's if the step
@@ -245,15 +240,15 @@ def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Partic
     finite = bool(np.isfinite(x).all() and np.isfinite(u).all())
     if pen is None:
         if _flags(comm, 0.0 if finite else 1.0)[0] > 0.0:
-            raise _instability("NaN or infinite particle position or velocity")
+            raise Instability("NaN or infinite particle position or velocity")
     else:
         finite = finite and bool(np.isfinite(m).all())
         mmin = float(m.min()) if m.size else math.inf
         bad, neg = _flags(comm, 0.0 if finite else 1.0, -mmin if finite else math.inf)
         if bad > 0.0:
-            raise _instability("NaN or infinite particle position, velocity or mass")
+            raise Instability("NaN or infinite particle position, velocity or mass")
         if not -neg > 0.0:
-            raise _instability(f"a particle mass went negative (min {-neg:.3g})")
+            raise Instability(f"a particle mass went negative (min {-neg:.3g})")
     part = Particles(x, u, m, part.shift, False, part.idx)
     _left_slab(comm, slab, slab.local_positions(x, part.shift), phys.h)
     since += 1
@@ -265,7 +260,7 @@ def advance(comm: Any, slab: Slab, phys: Physics, sp: SolverParams, part: Partic
         mmin = float(part.m.min()) if part.m.size else math.inf
         neg = _flags(comm, -mmin if not math.isnan(mmin) else math.inf)[0]
         if not -neg > 0.0:
-            raise _instability(f"density went negative in remeshing (min mass {-neg:.3g})")
+            raise Instability(f"density went negative in remeshing (min mass {-neg:.3g})")
         strain, since = 0.0, 0
     if pen is None:
         return part, strain, since, None

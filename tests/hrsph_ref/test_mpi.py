@@ -270,6 +270,7 @@ from hrsph_ref import solver
 from hrsph_ref.cases import get_case
 from hrsph_ref.params import SolverParams
 from hrsph_ref.parallel import session
+from hrsph_ref.state import State
 
 comm = MPI.COMM_WORLD
 case = get_case("taylor-green-3d")
@@ -281,7 +282,7 @@ rng = np.random.default_rng(3)
 moved = x + rng.uniform(-0.4, 0.4, x.shape) * phys.h  # off the nodes, as between remeshings
 rows = []
 for xs, since in ((x, 0), (moved, 1)):
-    state = solver.State(0.0, 0, xs, u * 1.7, m, since_remesh=since)
+    state = State(0.0, 0, xs, u * 1.7, m, since_remesh=since)
     if comm.Get_rank() > 0:
         session.serve()
         continue

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -10,7 +11,8 @@ import pytest
 from hrsph_ref import penalisation as pz
 from hrsph_ref.interpolation import node_positions
 from hrsph_ref.params import Physics, SolverParams
-from hrsph_ref.solver import Instability, State, choose_dt
+from hrsph_ref.solver import advance, choose_dt
+from hrsph_ref.state import Instability, State
 
 
 def _box(n: int = 32, re: float = 100.0) -> tuple[Physics, SolverParams, np.ndarray]:
@@ -27,7 +29,7 @@ def _run(phys, sp, pen, x, u, steps: int) -> State:
     state = State(0.0, 0, x.copy(), u.copy(), np.full(x.shape[1], phys.h**2))
     for _ in range(steps):
         dt, _, g = choose_dt(state, phys, sp, pen.limits(phys, sp))
-        state = pz.advance(state, phys, sp, dt, g, pen)
+        state = advance(state, phys, sp, dt, g, pen=pen)
     return state
 
 
@@ -107,7 +109,7 @@ def test_porosity_factor_speeds_sound_by_one_over_sqrt_phi():
     while state.t < 0.4 * math.sqrt(phi) / phys.c:
         dt, name, g = choose_dt(state, phys, sp, pen.limits(phys, sp))
         assert name == "porous"
-        state = pz.advance(state, phys, sp, dt, g, pen)
+        state = advance(state, phys, sp, dt, g, pen=pen)
         amp = 2.0 * np.mean(state.m / phys.h**2 * np.cos(2 * math.pi * x[0]))
         mode.append((state.t, amp))
     t, a = np.array(mode).T
@@ -120,7 +122,7 @@ def test_porosity_factor_speeds_sound_by_one_over_sqrt_phi():
     state = State(0.0, 0, x.copy(), np.zeros_like(x), m)
     while state.t < quarter:
         dt, _, g = choose_dt(state, phys, sp)
-        state = pz.advance(state, phys, sp, min(dt, quarter - state.t), g, pen)
+        state = advance(state, phys, sp, min(dt, quarter - state.t), g, pen=pen)
     amp = 2.0 * np.mean(state.m / phys.h**2 * np.cos(2 * math.pi * x[0]))
     assert amp == pytest.approx(eps * math.cos(math.pi / 4), rel=0.02)
 
@@ -153,3 +155,59 @@ def test_solids_on_mesh_3d_takes_the_side_of_the_surface():
     # away from the facets' chord error (0.3 (1 - cos(pi / 128)) < 1e-4), inside means r < R
     far = np.abs(r - 0.3) > 1e-3
     np.testing.assert_array_equal(inside[far], (r < 0.3)[far].astype(float))
+
+
+@pytest.mark.parametrize("scheme, remesh_every", [("exact", 1), ("exact", 2), ("explicit", 2)])
+def test_a_penalty_without_solids_is_the_plain_step_bit_for_bit(scheme, remesh_every):
+    """chi = 0 and U_o = 0: the relaxation factor is exp(0) = 1 and the explicit rate 0, the
+    masses' rate is 0 (no porosity), so the penalised step is the plain one exactly, on and
+    off the nodes, and it removes no momentum."""
+    from hrsph_ref.cases import get_case
+
+    case = get_case("taylor-green-2d")
+    cp = case.params(n=16)
+    phys = case.physics(cp)
+    sp = SolverParams(remesh_every=remesh_every)
+    x, u, m = case.initial(cp, phys)
+    pen = pz.Penalty(np.zeros(phys.shape), np.zeros((2, *phys.shape)), eta=1e-3,
+                     scheme=scheme)
+    plain, penalised = State(0.0, 0, x, u, m), State(0.0, 0, x, u, m)
+    for _ in range(5):
+        dt, _, g = choose_dt(plain, phys, sp)
+        plain = advance(plain, phys, sp, dt, g)
+        penalised = advance(penalised, phys, sp, dt, g, pen=pen)
+        for k in ("x", "u", "m"):
+            np.testing.assert_array_equal(getattr(penalised, k), getattr(plain, k))
+        assert (penalised.strain, penalised.since_remesh) == (plain.strain, plain.since_remesh)
+        np.testing.assert_array_equal(pen.drag, 0.0)
+    assert plain.since_remesh == 5 % remesh_every  # (the off-node steps were taken)
+
+
+def test_a_run_with_a_penalty_without_solids_records_the_plain_history(tmp_path):
+    """solver.run of a case with a Penalty of no solids records, besides zero drag columns,
+    the plain run's history to the last bit."""
+    import dataclasses
+
+    from hrsph_ref import solver
+    from hrsph_ref.cases import get_case
+
+    case = get_case("taylor-green-2d")
+    cp = case.params(n=16, t_end=0.05)
+
+    def no_solids(cp, phys):
+        return pz.Penalty(np.zeros(phys.shape), np.zeros((2, *phys.shape)), eta=1e-3)
+
+    sp = SolverParams(remesh_every=2)
+    solver.run(case, cp, sp, tmp_path / "plain", progress=False)
+    solver.run(dataclasses.replace(case, penalty=no_solids), cp, sp, tmp_path / "pen",
+               progress=False)
+    a, b = np.load(tmp_path / "plain/checkpoint.npz"), np.load(tmp_path / "pen/checkpoint.npz")
+    assert sorted(set(b.files) - set(a.files)) == ["history/drag_x", "history/drag_y"]
+    assert (b["history/drag_x"][1:] == 0.0).all() and (b["history/drag_y"][1:] == 0.0).all()
+    assert a["history/step"][-1] > 4
+    for k in a.files:
+        if k != "__meta__":  # (the header: below, without the wall time)
+            np.testing.assert_array_equal(b[k], a[k], err_msg=k)
+    meta_a, meta_b = (json.loads(str(c["__meta__"])) for c in (a, b))
+    meta_a.pop("wall_seconds"), meta_b.pop("wall_seconds")
+    assert meta_b == meta_a

@@ -22,6 +22,7 @@ from hrsph_ref.geometry import cylinder_triangles, write_stl
 from hrsph_ref.interpolation import PARALLEL_MIN_PARTICLES
 from hrsph_ref.params import SolverParams
 from hrsph_ref.resources import BYTES_PER_PARTICLE
+from hrsph_ref.state import State
 from tests.hrsph_ref.test_mpi import assert_same_run
 from tests.slurmcluster import missing
 
@@ -98,7 +99,7 @@ def test_run_job_estimate_is_the_committed_benchmarks(tmp_path, capsys, monkeypa
         cp = tg.params(n=64, re=re_)
         phys = tg.physics(cp)
         x, u, m = tg.initial(cp, phys)
-        dt, name, _ = solver.choose_dt(solver.State(0.0, 0, x, u, m), phys, SolverParams())
+        dt, name, _ = solver.choose_dt(State(0.0, 0, x, u, m), phys, SolverParams())
         assert name == binding
         assert job.run_time_step(tg, cp, SolverParams()) == (pytest.approx(dt, rel=1e-9), name)
     capsys.readouterr()
