@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .filters import high_order_filter
-from .kernels import get_kernel, stencil
+from .kernels import KERNELS, get_kernel, stencil
 
 Array = NDArray[np.float64]
 BACKENDS = ("numba", "numpy")
@@ -93,7 +93,8 @@ def _m6_outer(s: float) -> float:
 @numba.njit(cache=True, inline="always")
 def _weights(xi: float, kid: int, w: np.ndarray) -> int:
     """Fill w with the stencil weights of position xi (units of h); return the first node.
-    kid: 0 M'4, 1 Lambda_2, 2 M'6 (the closed forms of kernels.stencil)."""
+    kid: the kernel's Kernel.index, 0 M'4, 1 Lambda_2, 2 M'6 (the closed forms of
+    kernels.stencil)."""
     if kid == 2:
         fl = np.floor(xi)
         f = xi - fl
@@ -283,66 +284,74 @@ def _fold_3d(priv, out):
                         out[c, i, jj, kk] += acc
 
 
+# The kernels' index (_ID) and support (_N) as compile-time constants of the loops below (numba
+# freezes a global's value when it compiles, and its cache is keyed on this file only: a
+# change to kernels.KERNELS needs this file touched to recompile).
+_ID_M4, _N_M4 = KERNELS["m4"].index, KERNELS["m4"].support
+_ID_LAMBDA2, _N_LAMBDA2 = KERNELS["lambda2"].index, KERNELS["lambda2"].support
+_ID_M6, _N_M6 = KERNELS["m6"].index, KERNELS["m6"].support
+
+
 # Specialised entry points: with the kernel and its support known at compile time, LLVM
 # unrolls the stencil loops, which makes the scatter about 1.6 times faster.
 @numba.njit(cache=True)
 def _p2m_2d_m4(x, q, out, inv_h):
-    _p2m_2d(x, q, out, inv_h, 0, 4, 0, x.shape[1])
+    _p2m_2d(x, q, out, inv_h, _ID_M4, _N_M4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
-def _p2m_2d_l2(x, q, out, inv_h):
-    _p2m_2d(x, q, out, inv_h, 1, 3, 0, x.shape[1])
+def _p2m_2d_lambda2(x, q, out, inv_h):
+    _p2m_2d(x, q, out, inv_h, _ID_LAMBDA2, _N_LAMBDA2, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_2d_m6(x, q, out, inv_h):
-    _p2m_2d(x, q, out, inv_h, 2, 6, 0, x.shape[1])
+    _p2m_2d(x, q, out, inv_h, _ID_M6, _N_M6, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_m4(x, q, out, inv_h):
-    _p2m_3d_nq(x, q, out, inv_h, 0, 4, 0, x.shape[1])
+    _p2m_3d_nq(x, q, out, inv_h, _ID_M4, _N_M4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
-def _p2m_3d_l2(x, q, out, inv_h):
-    _p2m_3d_nq(x, q, out, inv_h, 1, 3, 0, x.shape[1])
+def _p2m_3d_lambda2(x, q, out, inv_h):
+    _p2m_3d_nq(x, q, out, inv_h, _ID_LAMBDA2, _N_LAMBDA2, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _p2m_3d_m6(x, q, out, inv_h):
-    _p2m_3d_nq(x, q, out, inv_h, 2, 6, 0, x.shape[1])
+    _p2m_3d_nq(x, q, out, inv_h, _ID_M6, _N_M6, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_2d_m4(x, f, out, inv_h):
-    _m2p_2d(x, f, out, inv_h, 0, 4, 0, x.shape[1])
+    _m2p_2d(x, f, out, inv_h, _ID_M4, _N_M4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
-def _m2p_2d_l2(x, f, out, inv_h):
-    _m2p_2d(x, f, out, inv_h, 1, 3, 0, x.shape[1])
+def _m2p_2d_lambda2(x, f, out, inv_h):
+    _m2p_2d(x, f, out, inv_h, _ID_LAMBDA2, _N_LAMBDA2, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_2d_m6(x, f, out, inv_h):
-    _m2p_2d(x, f, out, inv_h, 2, 6, 0, x.shape[1])
+    _m2p_2d(x, f, out, inv_h, _ID_M6, _N_M6, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_3d_m4(x, f, out, inv_h):
-    _m2p_3d(x, f, out, inv_h, 0, 4, 0, x.shape[1])
+    _m2p_3d(x, f, out, inv_h, _ID_M4, _N_M4, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
-def _m2p_3d_l2(x, f, out, inv_h):
-    _m2p_3d(x, f, out, inv_h, 1, 3, 0, x.shape[1])
+def _m2p_3d_lambda2(x, f, out, inv_h):
+    _m2p_3d(x, f, out, inv_h, _ID_LAMBDA2, _N_LAMBDA2, 0, x.shape[1])
 
 
 @numba.njit(cache=True)
 def _m2p_3d_m6(x, f, out, inv_h):
-    _m2p_3d(x, f, out, inv_h, 2, 6, 0, x.shape[1])
+    _m2p_3d(x, f, out, inv_h, _ID_M6, _N_M6, 0, x.shape[1])
 
 
 # Parallel entry points: one contiguous range of particles per thread. The scatter writes into
@@ -351,89 +360,88 @@ def _m2p_3d_m6(x, f, out, inv_h):
 def _p2m_2d_m4_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        _p2m_2d(x, q, priv[t], inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+        _p2m_2d(x, q, priv[t], inv_h, _ID_M4, _N_M4, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
-def _p2m_2d_l2_par(x, q, priv, inv_h):
+def _p2m_2d_lambda2_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        _p2m_2d(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+        _p2m_2d(x, q, priv[t], inv_h, _ID_LAMBDA2, _N_LAMBDA2, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_2d_m6_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        _p2m_2d(x, q, priv[t], inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
+        _p2m_2d(x, q, priv[t], inv_h, _ID_M6, _N_M6, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_m4_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        _p2m_3d_nq(x, q, priv[t], inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+        _p2m_3d_nq(x, q, priv[t], inv_h, _ID_M4, _N_M4, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
-def _p2m_3d_l2_par(x, q, priv, inv_h):
+def _p2m_3d_lambda2_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        _p2m_3d_nq(x, q, priv[t], inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+        _p2m_3d_nq(x, q, priv[t], inv_h, _ID_LAMBDA2, _N_LAMBDA2, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _p2m_3d_m6_par(x, q, priv, inv_h):
     nt, n = priv.shape[0], x.shape[1]
     for t in numba.prange(nt):
-        _p2m_3d_nq(x, q, priv[t], inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
+        _p2m_3d_nq(x, q, priv[t], inv_h, _ID_M6, _N_M6, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _m2p_2d_m4_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
-        _m2p_2d(x, f, out, inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+        _m2p_2d(x, f, out, inv_h, _ID_M4, _N_M4, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
-def _m2p_2d_l2_par(x, f, out, inv_h, nt):
+def _m2p_2d_lambda2_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
-        _m2p_2d(x, f, out, inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+        _m2p_2d(x, f, out, inv_h, _ID_LAMBDA2, _N_LAMBDA2, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _m2p_2d_m6_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
-        _m2p_2d(x, f, out, inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
+        _m2p_2d(x, f, out, inv_h, _ID_M6, _N_M6, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _m2p_3d_m4_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
-        _m2p_3d(x, f, out, inv_h, 0, 4, t * n // nt, (t + 1) * n // nt)
+        _m2p_3d(x, f, out, inv_h, _ID_M4, _N_M4, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
-def _m2p_3d_l2_par(x, f, out, inv_h, nt):
+def _m2p_3d_lambda2_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
-        _m2p_3d(x, f, out, inv_h, 1, 3, t * n // nt, (t + 1) * n // nt)
+        _m2p_3d(x, f, out, inv_h, _ID_LAMBDA2, _N_LAMBDA2, t * n // nt, (t + 1) * n // nt)
 
 
 @numba.njit(cache=True, parallel=True)
 def _m2p_3d_m6_par(x, f, out, inv_h, nt):
     n = x.shape[1]
     for t in numba.prange(nt):
-        _m2p_3d(x, f, out, inv_h, 2, 6, t * n // nt, (t + 1) * n // nt)
+        _m2p_3d(x, f, out, inv_h, _ID_M6, _N_M6, t * n // nt, (t + 1) * n // nt)
 
 
-_KNAME = {"m4": "m4", "lambda2": "l2", "m6": "m6"}
-_FNS = {(op, d, k): (globals()[f"_{op}_{d}d_{kn}"], globals()[f"_{op}_{d}d_{kn}_par"])
-        for op in ("p2m", "m2p") for d in (2, 3) for k, kn in _KNAME.items()}
+_FNS = {(op, d, k): (globals()[f"_{op}_{d}d_{k}"], globals()[f"_{op}_{d}d_{k}_par"])
+        for op in ("p2m", "m2p") for d in (2, 3) for k in KERNELS}
 # below this many particles the threads' start-up and the private meshes cost more than
 # they save
 PARALLEL_MIN_PARTICLES = 20_000

@@ -60,17 +60,23 @@ def wall_weights(s: ArrayLike) -> NDArray[np.float64]:
 
 @dataclass(frozen=True)
 class Kernel:
-    """A tensor-product interpolation kernel: its support and a stencil function."""
+    """A tensor-product interpolation kernel, the one definition of it that the stencils
+    (stencil below, the numba loops of interpolation.py), the options' checks and the MPI
+    ghost width (parallel/decomposition.py, through reach) read."""
 
-    name: str
+    name: str  # the option's value (--kernel, --remesh-kernel) and the stored parameter
+    index: int  # its branch in interpolation._weights, the numba form of stencil
     support: int  # nodes per axis
     order: int  # polynomial degree reproduced exactly, plus one
+    # allowed for remeshing: continuous (Lambda_2 jumps where the nearest node changes, so
+    # it interpolates the stages only)
+    remesh: bool
 
 
 KERNELS: dict[str, Kernel] = {
-    "m4": Kernel("m4", support=4, order=3),
-    "lambda2": Kernel("lambda2", support=3, order=3),
-    "m6": Kernel("m6", support=6, order=5),
+    "m4": Kernel("m4", index=0, support=4, order=3, remesh=True),
+    "lambda2": Kernel("lambda2", index=1, support=3, order=3, remesh=False),
+    "m6": Kernel("m6", index=2, support=6, order=5, remesh=True),
 }
 
 
@@ -78,6 +84,13 @@ def get_kernel(name: str) -> Kernel:
     if name not in KERNELS:
         raise ValueError(f"kernel = {name!r} is not known; allowed: {', '.join(KERNELS)}")
     return KERNELS[name]
+
+
+def reach(name: str, offset: float) -> int:
+    """Nodes beyond the last (or before the first) of a row that the stencil of a position up
+    to ``offset`` cells past that node, inclusive, touches: from the stencil itself."""
+    base, w = stencil(np.array([-offset, offset]), name)
+    return int(max(-base[0], base[1] + w.shape[0] - 1))
 
 
 def stencil(xi: NDArray[np.float64], kernel: str) -> tuple[NDArray[np.int64], NDArray[np.float64]]:

@@ -14,7 +14,7 @@ from .equations import MODELS, SMAGORINSKY_CS, check_model
 from .filters import check_order, check_scaling
 from .integrators import get_integrator
 from .interpolation import check_backend
-from .kernels import get_kernel
+from .kernels import KERNELS, get_kernel
 from .operators import check_fd_order
 from .timestep import MAX_LAGRANGIAN_CFL, max_acoustic_number, max_viscous_number
 
@@ -133,7 +133,7 @@ ADDED_LATER: dict[str, dict[str, Any]] = {
     "case": {"cylinder": "on"},  # acoustic-scattering's
 }
 # Remeshing needs a smooth kernel that conserves mass and momentum: Lambda_2 is discontinuous.
-REMESH_KERNELS = ("m4", "m6")
+REMESH_KERNELS = tuple(k.name for k in KERNELS.values() if k.remesh)
 
 
 @dataclass
@@ -172,7 +172,7 @@ class SolverParams:
         "time", "time: the strength is per acoustic time 0.8 h / c, so the damping per unit "
         "time does not depend on dt or the remeshing interval; step: the strength is per remesh"
     )
-    kernel: str = _opt("m4", "kernel of the stage interpolation: m4, lambda2, m6")
+    kernel: str = _opt("m4", f"kernel of the stage interpolation: {', '.join(KERNELS)}")
     remesh_kernel: str = _opt(
         "m4", "kernel of the remeshing: m4 (the method's), m6 (M'6: a higher-order transport; its "
         "3-D scatter costs 2.9 times M'4's)"

@@ -29,19 +29,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels import KERNELS, reach
 from ..operators import D1
 
 Array = NDArray[np.float64]
-# Planes beyond the slab that each kernel reaches from a particle within 1.5 cells of it.
-KERNEL_REACH = {"m4": 3, "lambda2": 3, "m6": 4}
 # Largest distance, in cells, of a particle from its slab during a step (half a cell to its
 # nearest node at the start, less than one cell of motion in the step).
 MAX_OFFSET = 1.5
+# Planes beyond the slab that each kernel reaches from a particle within 1.5 cells of it
+# (m4 3, lambda2 3, m6 4).
+KERNEL_REACH = {name: reach(name, MAX_OFFSET) for name in KERNELS}
 
 
 def ghost_width(kernel: str, remesh_kernel: str, fd_order: int, filter_order: int) -> int:
-    reach = max(KERNEL_REACH[kernel], KERNEL_REACH[remesh_kernel])
-    return max(reach + 2 * len(D1[fd_order]), filter_order // 2)
+    planes = max(KERNEL_REACH[kernel], KERNEL_REACH[remesh_kernel])
+    return max(planes + 2 * len(D1[fd_order]), filter_order // 2)
 
 
 def slab_bounds(n: int, ranks: int) -> list[tuple[int, int]]:

@@ -84,3 +84,21 @@ def test_m6_values_and_smoothness():
 def test_unknown_kernel_is_refused():
     with pytest.raises(ValueError, match="kernel = 'm8'.*allowed: m4, lambda2, m6"):
         get_kernel("m8")
+
+
+def test_the_kernel_table_is_what_the_stencils_the_options_and_the_ghosts_read():
+    """kernels.KERNELS is the one definition: each stencil is `support` nodes wide, the
+    remeshing options are its continuous kernels and the MPI ghosts its reaches, with the
+    values they had when each was written out by hand."""
+    from hrsph_ref.kernels import KERNELS
+    from hrsph_ref.parallel.decomposition import KERNEL_REACH
+    from hrsph_ref.params import REMESH_KERNELS
+
+    assert list(KERNELS) == ["m4", "lambda2", "m6"]
+    for name, k in KERNELS.items():
+        assert k.name == name
+        assert stencil(np.linspace(-3, 3, 61), name)[1].shape[0] == k.support
+    assert [k.support for k in KERNELS.values()] == [4, 3, 6]
+    assert [k.index for k in KERNELS.values()] == [0, 1, 2]
+    assert REMESH_KERNELS == ("m4", "m6")
+    assert KERNEL_REACH == {"m4": 3, "lambda2": 3, "m6": 4}
