@@ -1,4 +1,4 @@
-"""Benchmarks of hrSPH on the hard cases (issue 7, SPEC B.4.2-4), against the spectral reference.
+"""Benchmarks of hrSPH on the hard cases (docs/hrsph.md), against the spectral reference.
 
     python benchmarks/hrsph_hardcases.py dsl        # double shear layer: reference + hrSPH
     python benchmarks/hrsph_hardcases.py tg3d       # 3-D Taylor-Green Re 1600 to t = 20
@@ -161,7 +161,7 @@ DSL_RUNS = [
     # the 100^2 field at the time of its extra vortex candidates (figure only)
     ("dsl_sph_100_t1.25", "sph", {"n": 100, "t_end": 1.25}),
     ("dsl_sph_400", "sph", {"n": 400, "t_end": 1.0}),
-    # SPEC B.3 exactly: remeshing without the conservative filter
+    # the method without its conservative filter: plain M'4 remeshing
     ("dsl_sph_100_filter0", "sph", {"n": 100, "t_end": 2.0}, {"filter": 0.0}),
     ("dsl_sph_200_filter0", "sph", {"n": 200, "t_end": 2.0}, {"filter": 0.0}),
 ]
@@ -250,7 +250,7 @@ TG_RUNS = [
     ("tg3d_sph_32_f025", "sph", {"n": 32}, {"filter": 0.25}),
     ("tg3d_sph_32_f0", "sph", {"n": 32}, {"filter": 0.0}),
     ("tg3d_sph_32_ma005", "sph", {"n": 32, "ma": 0.05}, {}),
-    # Session 7: is the excess per step (remeshing, filter) or per unit time (the mesh
+    # Is the excess per step (remeshing, filter) or per unit time (the mesh
     # operators)? Half and a quarter of the time step at Ma 0.1 (twice and four times the
     # remeshings), with and without the filter; a tenth of the filter; the Lambda_2 kernel in
     # the stages.
@@ -260,7 +260,7 @@ TG_RUNS = [
     ("tg3d_sph_32_f01", "sph", {"n": 32}, {"filter": 0.1}),
     ("tg3d_sph_32_l2", "sph", {"n": 32}, {"kernel": "lambda2"}),
     ("tg3d_sph_32_ma02", "sph", {"n": 32, "ma": 0.2}, {}),  # half the steps and remeshings
-    # The transport by remeshing is the excess's main part: M'6 instead of M'4 (not SPEC B.3)
+    # The transport by remeshing is the excess's main part: M'6 instead of M'4 (the method's is M'4)
     ("tg3d_sph_32_m6", "sph", {"n": 32}, {"remesh_kernel": "m6"}),
     ("tg3d_sph_32_m6_f0", "sph", {"n": 32}, {"remesh_kernel": "m6", "filter": 0.0}),
     ("tg3d_sph_64_m6", "sph", {"n": 64}, {"remesh_kernel": "m6"}),
@@ -414,7 +414,7 @@ ISO_RUNS = [
     ("iso_smag_re6000", {"n": 64, "re": 6000.0}, {"model": "smagorinsky"}),
     ("iso_dns_re600", {"n": 64, "re": 600.0}, {"model": "dns"}),
     ("iso_smag_re10000", {"n": 64, "re": 1e4}, {"model": "smagorinsky"}),
-    # with the default filter both models were stable up to these: higher, and SPEC B.3's
+    # with the default filter both models were stable up to these: higher, and the method's
     # unfiltered remeshing (where a failure Re can come from the scheme, not the filter)
     ("iso_dns_re10000", {"n": 64, "re": 1e4}, {"model": "dns"}),
     ("iso_dns_re2000_filter0", {"n": 64, "re": 2000.0}, {"model": "dns", "filter": 0.0}),

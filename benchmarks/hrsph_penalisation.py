@@ -1,4 +1,4 @@
-"""Benchmarks of Brinkman penalisation in hrSPH (SPEC C): Poiseuille, cylinder, cavity,
+"""Benchmarks of Brinkman penalisation in hrSPH (docs/hrsph.md): Poiseuille, cylinder, cavity,
 acoustic scattering. Each run goes through the solver like the command line does, into
 benchmarks/results/hrsph_penal_runs/NAME/; the tables go to
 benchmarks/results/hrsph_penal_results.json (merged, one entry per run) and

@@ -100,10 +100,10 @@ def convergence(quick: bool) -> None:
         s = run_tg2d(n)
         rows.append(tg_row(s, n, "default"))
         log(f"convergence n={n}: linf_max={s['linf_max']:.3e} wall={s['wall_seconds']:.1f}s")
-    # SPEC B.3 exactly (no filter), and which error dominates at 64^2: halve the time step,
+    # Remeshing without the filter, and which error dominates at 64^2: halve the time step,
     # halve the Mach number.
     for n in (16, 32, 64) if quick else (16, 32, 64, 128):
-        rows.append(tg_row(run_tg2d(n, filter=0.0), n, "filter 0 (SPEC B.3 exactly)"))
+        rows.append(tg_row(run_tg2d(n, filter=0.0), n, "filter 0 (unfiltered remeshing)"))
     rows.append(tg_row(run_tg2d(64, acoustic_cfl=0.4), 64, "dt/2 (acoustic_cfl 0.4)"))
     case = get_case("taylor-green-2d")
     with tempfile.TemporaryDirectory() as tmp:
@@ -137,7 +137,7 @@ def tg_row(s: dict, n: int, variant: str) -> dict:
 def reynolds(quick: bool) -> None:
     rows = []
     for re_ in (1.0, 10.0, 100.0) if quick else (1.0, 10.0, 100.0, 1000.0):
-        for variant, kw in (("default", {}), ("filter 0 (SPEC B.3 exactly)", {"filter": 0.0})):
+        for variant, kw in (("default", {}), ("filter 0 (unfiltered remeshing)", {"filter": 0.0})):
             s = run_tg2d(64, re=re_, **kw)
             rows.append(tg_row(s, 64, variant))
             log(f"reynolds Re={re_:g} {variant}: {s['status']} linf_max={s['linf_max']:.3e} "
@@ -423,7 +423,7 @@ def report() -> None:
     if conv:
         rows = conv["rows"]
         fits = {}
-        for variant in ("default", "filter 0 (SPEC B.3 exactly)"):
+        for variant in ("default", "filter 0 (unfiltered remeshing)"):
             series = [r for r in rows if r["variant"] == variant]
             if len(series) < 2:
                 continue
@@ -459,7 +459,7 @@ def report() -> None:
         spec = [r for r in rows if r["variant"].startswith("filter 0")]
         if spec:
             a.loglog([r["n"] for r in spec], [r["linf_max"] for r in spec], "x-", color="gray",
-                     label="max $L_\\infty$, filter 0 (SPEC B.3)")
+                     label="max $L_\\infty$, filter 0 (unfiltered remeshing)")
         a.loglog(ns, base[0]["linf_max"] * (ns / ns[0]) ** -2, "g--", lw=0.8, label="slope -2")
         a.loglog(ns, base[0]["linf_max"] * (ns / ns[0]) ** -3, "r--", lw=0.8, label="slope -3")
         a.set_xlabel("particles per side n")

@@ -1,6 +1,6 @@
-"""Probe (session 7): is hrSPH's excess laminar dissipation in 3-D Taylor-Green the mesh
+"""Probe: is hrSPH's excess laminar dissipation in 3-D Taylor-Green the mesh
 derivatives'? The same 32^3 runs to t = 2.5 with the pressure gradient and the viscous term in
-fourth-order central differences instead of SPEC B.3's second-order ones.
+fourth-order central differences instead of the method's second-order ones.
 
     python benchmarks/hrsph_tg3d_fd4_probe.py     # about 2 min; needs the 128^3 reference
                                                   # (benchmarks/hrsph_hardcases.py tg3d)
