@@ -14,11 +14,11 @@ import numpy as np
 import outdirs
 
 from . import corefit, measures
+from .casemeasures import FIT_RADIUS
 from .convergence import ConvergenceError, Triplet, cell_size, series
+from .measured import PROFILE_LINES
 from .readers import MissingData, case_record, fluid_volume
 
-PROFILE_LINES = ("z1", "z3", "z5")
-FIT_RADIUS = 0.9  # the report's (analysis.report.FIT_RADIUS), for fits written before the check
 # Keys of summary.json that describe a case or hold a measure's error, not a measure.
 META = {"path", "opening", "model", "mesh", "cells", "fluid_volume", "Re", "S_d",
         "planes_z_over_R", "face_layer_z_over_R", "sample_time", "averaging_window", "cost",

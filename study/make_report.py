@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import re
 import sys
 from dataclasses import dataclass, field
@@ -26,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from analysis import corefit, figures
+from analysis.formatting import fmt as format_value
+from analysis.measured import Fluxes, PlaneFluxes
 from analysis.report import FIT_RADIUS, CaseResult, compare
 from foamcases.models import MODELS as LES_MODELS
 
@@ -60,6 +61,11 @@ class StudyRun:
     @property
     def steps(self) -> int:
         return self.run["total"]["steps"]
+
+    @property
+    def measured(self) -> CaseResult:
+        """The typed records of its summary.json (analysis.measured) and its profiles."""
+        return CaseResult.stored(self.name, self.dir, self.summary, self.profiles)
 
     @property
     def in_ladder(self) -> bool:
@@ -131,7 +137,7 @@ def load_stability(runs_dir: Path = RUNS) -> list[dict]:
 def ladder_errors(runs: dict[str, StudyRun]) -> list[dict]:
     """S(z) and profile differences of each ladder mesh against the finest (analysis.compare)."""
     members = [r for r in runs.values() if r.in_ladder]
-    results = [CaseResult(r.name, r.dir, r.summary, profiles=r.profiles) for r in members]
+    results = [CaseResult.stored(r.name, r.dir, r.summary, r.profiles) for r in members]
     by_name = {d["case"]: d for d in compare(results)}
     rows = []
     for r in sorted(members, key=lambda r: r.summary["cells"]):
@@ -158,22 +164,21 @@ def _q_range(summary: dict) -> tuple[float, float] | None:
 
 
 def fmt(v, nd: int = 3) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "n/a"
-    if isinstance(v, int):
-        return str(v)
-    return f"{v:.{nd}g}"
+    return format_value(v, nd, missing="n/a")
 
 
-def _sem(summary: dict) -> list:
-    """Standard error of S per plane (None where the analysis had too few samples)."""
-    n = len(summary["planes_z_over_R"])
-    return (summary.get("swirl_number_sem") or {}).get("sem") or [None] * n
+def _sem(summary: dict, fluxes: Fluxes | None = None) -> list:
+    """Standard error of S per plane (None where the analysis had too few samples), of the
+    fluxes of record or of the given ones."""
+    if fluxes is None:
+        fluxes = PlaneFluxes.from_summary(summary).fluxes
+    sem = fluxes.sem if fluxes else None
+    return (sem.sem if sem else None) or [None] * len(summary["planes_z_over_R"])
 
 
 def _flux_z(summary: dict) -> list:
     """Where S and the fluxes were integrated: the face layers' z, else the planes'."""
-    return summary.get("face_layer_z_over_R") or summary["planes_z_over_R"]
+    return PlaneFluxes.from_summary(summary).z_over_R or summary["planes_z_over_R"]
 
 
 def _arr(v) -> np.ndarray:
@@ -309,31 +314,33 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         v[f"{p}.core_h"] = fmt(r.core_hours)
         v[f"{p}.wall_min"] = fmt(r.run["total"]["wall_s"] / 60)
         v[f"{p}.co_max"] = fmt(r.co_max)
-        cut = s.get("cut") or {}
-        layer_z = s.get("face_layer_z_over_R") or []
+        m = r.measured
+        head, cut = m.planes.fluxes, m.planes.cut
+        layer_z = m.planes.z_over_R or []
         for k, z in enumerate(s["planes_z_over_R"]):
             for key in ("swirl_number", "F_zz_norm", "F_theta_z_norm", "F_theta_z_turb_norm",
                         "volume_flux_norm", "plane_area_norm"):
-                vals = s.get(key)
+                vals = getattr(head, key) if head else None
                 v[f"{p}.{key}.z{k}"] = fmt(vals[k] if vals else None)
                 # the plane cuts' own numbers, where the face layers gave the headline ones
-                vals = cut.get(key)
+                vals = getattr(cut, key) if cut else None
                 v[f"{p}.cut.{key}.z{k}"] = fmt(vals[k] if vals else None)
             if layer_z:
                 v[f"{p}.layer_z.z{k}"] = fmt(layer_z[k])
             v[f"z{k}"] = fmt(z)
         for key in PROFILE_LINES:
-            lo, sb = s["lamb_oseen"][key], s["solid_body"][key]
-            v[f"{p}.Omega.{key}"] = fmt(lo and lo["Omega"])
-            v[f"{p}.c.{key}"] = fmt(lo and lo["c"])
-            v[f"{p}.lo_rms.{key}"] = fmt(lo and lo["rms"])
-            v[f"{p}.sb_rms.{key}"] = fmt(sb and sb["rms"])
-            v[f"{p}.sb_Omega.{key}"] = fmt(sb and sb["Omega"])
+            line = m.lines[key]
+            lo, sb = line.lamb_oseen, line.solid_body
+            v[f"{p}.Omega.{key}"] = fmt(lo and lo.Omega)
+            v[f"{p}.c.{key}"] = fmt(lo and lo.c)
+            v[f"{p}.lo_rms.{key}"] = fmt(lo and lo.rms)
+            v[f"{p}.sb_rms.{key}"] = fmt(sb and sb.rms)
+            v[f"{p}.sb_Omega.{key}"] = fmt(sb and sb.Omega)
             v[f"{p}.better.{key}"] = {"lamb_oseen": "Lamb-Oseen", "solid_body": "solid-body"}.get(
-                s["better_fit"][key], "n/a")
-            v[f"{p}.centre.{key}"] = fmt(s["vortex_centre_x_over_R"][key])
-            if key in r.profiles:
-                x, vz, _ = r.profiles[key]
+                line.better_fit, "n/a")
+            v[f"{p}.centre.{key}"] = fmt(line.centre_x_over_R)
+            if line.has_profile:
+                x, vz = line.x, line.Vz
                 i0 = int(np.argmin(np.abs(x)))
                 v[f"{p}.Vz_axis.{key}"] = fmt(float(vz[i0]))
                 v[f"{p}.Vz_max.{key}"] = fmt(float(np.nanmax(vz)))
@@ -341,17 +348,17 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
                 ratio = round(float(vz[i0]) / float(np.nanmax(vz)), 2)  # as printed
                 v[f"{p}.Vz_axis_ratio.{key}"] = fmt(ratio, 2)
                 v[f"{p}.axial_shape.{key}"] = axial_shape(ratio)
-        for k, x in enumerate(s.get("nut_over_nu") or []):
+        for k, x in enumerate((head.nut_over_nu if head else None) or []):
             v[f"{p}.nut.z{k}"] = fmt(x)
         for name, x in (s.get("nut_over_nu_regions") or {}).items():
             v[f"{p}.nut.{name}"] = fmt(x)
-        for k, e in enumerate(_sem(s)):
+        for k, e in enumerate(_sem(s, head)):
             v[f"{p}.S_sem.z{k}"] = fmt(e, 2)
         if cut:
-            for k, e in enumerate(_sem({**cut, "planes_z_over_R": s["planes_z_over_R"]})):
+            for k, e in enumerate(_sem(s, cut)):
                 v[f"{p}.cut.S_sem.z{k}"] = fmt(e, 2)
-        v[f"{p}.flux_source"] = s.get("flux_source", "cuts")
-        S = s["swirl_number"]
+        v[f"{p}.flux_source"] = m.planes.source or "cuts"
+        S = head.swirl_number if head else None
         if S and S[1] and S[6] is not None:
             v[f"{p}.S_ratio_61"] = fmt(S[6] / S[1], 2)
         tail = (r.dir / "log_tail.txt")
@@ -363,16 +370,13 @@ def values(runs: dict[str, StudyRun], stab: list[dict], runs_dir: Path = RUNS) -
         if cs:
             v[f"{p}.Ck_last"], v[f"{p}.Ce_last"] = (fmt(float(x), 2) for x in cs[-1])
             v[f"{p}.Ce_OEM_over_Ce"] = fmt(0.93 / float(cs[-1][1]), 2)  # OEM's Ce = 0.93
-        v[f"{p}.sep_len"] = fmt(s["separation_length_over_R"])
-        zone = s["separation_zone_over_R"] or {}
-        v[f"{p}.sep_start"] = fmt(zone.get("start"))
-        v[f"{p}.sep_end"] = fmt(zone.get("end"))
-        se = s["stat_error"] or {}
-        v[f"{p}.eps"] = fmt(se.get("eps"))
-        v[f"{p}.tau"] = fmt(se.get("tau"))
-        w = s["averaging_window"] or {}
-        v[f"{p}.T_1"] = fmt(w.get("T_1"))
-        v[f"{p}.T_2"] = fmt(w.get("T_2"), 4)
+        v[f"{p}.sep_len"] = fmt(m.separation.length)
+        v[f"{p}.sep_start"] = fmt(m.separation.start)
+        v[f"{p}.sep_end"] = fmt(m.separation.end)
+        v[f"{p}.eps"] = fmt(m.stat_error.eps)
+        v[f"{p}.tau"] = fmt(m.stat_error.tau)
+        v[f"{p}.T_1"] = fmt(m.window.T_1)
+        v[f"{p}.T_2"] = fmt(m.window.T_2, 4)
         v[f"{p}.T_start"] = fmt(r.study["T_start"])
     # Spread of S between the four models at 100 % open, against the largest sampling error.
     models = [r for r in runs.values() if r.study["kind"] == "main" and r.summary["opening"] == 1
