@@ -130,13 +130,13 @@ def run_sections(sections: list[str], quick: bool) -> Path:
     return out_dir
 
 
-def _thin(path: Path, rows: int = 2000) -> None:
-    """Keep every k-th row of a per-step series (the summary was computed from all of them),
-    so the committed run directories stay small."""
+def _thin(path: Path, rows: int = 800) -> None:
+    """Keep every k-th row of a per-step series (the summary was computed from all of them;
+    no table reads the series), so that a committed one stays under about 200 kB."""
     if not path.exists():
         return
     lines = path.read_text().splitlines()
-    every = max(1, (len(lines) - 1) // rows)
+    every = max(1, -(-(len(lines) - 1) // rows))  # at most `rows` rows are kept
     path.write_text("\n".join(lines[:1] + lines[1::every]) + "\n")
 
 
