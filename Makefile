@@ -58,7 +58,7 @@ demo: setup
 	@echo "Demo done. Case: $(DEMO_DIR)/case   Report: $(DEMO_DIR)/report/report.md"
 
 lint: venv
-	$(VPY) -m ruff check foamcases analysis hrsph_ref outdirs study tests benchmarks docs
+	$(VPY) -m ruff check foamcases analysis hrsph_ref outdirs study tests benchmarks experiments docs
 
 test: setup slurm lint
 	$(VPY) -m pytest -q -ra

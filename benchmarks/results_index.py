@@ -1,5 +1,6 @@
 """The index of benchmarks/results/: every committed file, the command that writes it and
-what it holds, grouped into speed benchmarks, accuracy studies and probes.
+what it holds, grouped into speed benchmarks and accuracy studies (probes that found a
+negative result are in experiments/).
 
     python benchmarks/results_index.py           # writes benchmarks/results/README.md
     python benchmarks/results_index.py --check   # fails if the index is stale or a file
@@ -24,7 +25,7 @@ LARGE = 200_000  # bytes: a raw series above this is listed as large
 
 @dataclass(frozen=True)
 class Entry:
-    kind: str  # "speed", "accuracy" or "probe"
+    kind: str  # "speed" or "accuracy"
     patterns: tuple[str, ...]
     command: str
     what: str
@@ -76,12 +77,8 @@ ENTRIES = (
           "--commit",
           "the source's DOEM beside the volume-weighted variant on the coarse engine mesh: "
           "S(z), profiles, Ck and Ce histories (docs/les-models.md)"),
-    Entry("probe", ("hrsph_tg3d_fd4_probe.md",), "python benchmarks/hrsph_tg3d_fd4_probe.py",
-          "negative result: fourth-order mesh derivatives do not remove the excess laminar "
-          "dissipation of 3-D Taylor-Green at 32^3"),
 )
-KINDS = {"speed": "Speed benchmarks", "accuracy": "Accuracy studies",
-         "probe": "Probes (negative results kept for the record)"}
+KINDS = {"speed": "Speed benchmarks", "accuracy": "Accuracy studies"}
 
 
 def committed(results: Path = RESULTS) -> list[str]:

@@ -28,6 +28,7 @@ from typing import Any
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 RESULTS = ROOT / "benchmarks" / "results"
+EXPERIMENTS = ROOT / "experiments" / "results"  # probes that found a negative result
 PAGES = ("results-hrsph.md", "cost.md", "les-models.md")
 # Pages whose placeholders are whole tables or short numbers: their prose is kept as written.
 KEEP_LINES = ("les-models.md",)
@@ -104,7 +105,7 @@ class Results:
                          for name in ("convergence", "reynolds", "pysph", "throughput",
                                       "memory")}
         self.malloc = _md_table("hrsph_memory.md")
-        self.fd4 = _md_table("hrsph_tg3d_fd4_probe.md")
+        self.fd4 = _md_table(EXPERIMENTS / "hrsph_tg3d_fd4_probe.md")
         self.cost_rows = _csv("foamcases_cost.csv")
         self.report_speed = _md_table("analysis_report_speed.md")
         self.doem = _json("doem_coefficients.json")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 TREES = ("foamcases", "analysis", "hrsph_ref", "outdirs", "study", "tests", "benchmarks",
-         "docs", "templates", ".ci")
+         "experiments", "docs", "templates", ".ci")
 FILES = ("README.md", "Makefile", "pyproject.toml")
 TEXT = {".py", ".md", ".csv", ".json", ".txt", ".toml", ".sh", ".C", ".H", ".in", ""}
 # built from pieces so that this file does not match itself

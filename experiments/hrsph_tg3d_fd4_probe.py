@@ -2,11 +2,12 @@
 derivatives'? The same 32^3 runs to t = 2.5 with the pressure gradient and the viscous term in
 fourth-order central differences instead of the method's second-order ones.
 
-    python benchmarks/hrsph_tg3d_fd4_probe.py     # about 2 min; needs the 128^3 reference
+    python experiments/hrsph_tg3d_fd4_probe.py    # about 2 min; needs the 128^3 reference
                                                   # (benchmarks/hrsph_hardcases.py tg3d)
 
-The fourth-order operators are defined here only (NumPy, not part of the package: they did
-not help). Writes benchmarks/results/hrsph_tg3d_fd4_probe.md.
+The fourth-order operators are defined here (NumPy); the package's own operators of order 4
+and 6 (`--fd-order`) came later and are studied by benchmarks/hrsph_accuracy.py. Writes
+experiments/results/hrsph_tg3d_fd4_probe.md.
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ def main() -> None:
     solver.acceleration = acceleration_fd4  # the probe's only change to the solver
     case = get_case("taylor-green-3d")
     lines = ["# hrSPH 3-D Taylor-Green 32^3 with fourth-order mesh derivatives "
-             "(benchmarks/hrsph_tg3d_fd4_probe.py)\n",
+             "(experiments/hrsph_tg3d_fd4_probe.py)\n",
              "-dE/dt over the 128^3 spectral reference's at t = 1 and 2; the second-order "
              "rows are benchmarks/hrsph_hardcases.py's runs of the same filter and time step.\n",
              "| run | filter | c dt / h | t = 1 | t = 2 | second order t = 1 | t = 2 | wall |",
