@@ -272,13 +272,13 @@ def test_map_from_continues_the_source_with_its_fields(runs, tmp_path):
     # Another model on the same mesh: the mapped U is the source's, the run continues from it.
     spec = CaseSpec(**{**SHORT, "T_1": 0.06, "T_2": 0.09}, opening=1.0, model="LDOEM")
     init = check_source(spec, src)
-    t_src = float(init["time"])
-    assert t_src == pytest.approx(0.6, rel=1e-5) and init["T"] == pytest.approx(0.06, rel=1e-5)
+    t_src = float(init.time)
+    assert t_src == pytest.approx(0.6, rel=1e-5) and init.T == pytest.approx(0.06, rel=1e-5)
     case = write_case(spec, tmp_path / "m", init_from=init)
     info = run_case(case, progress=False, log_fn=lambda s: None)
-    mapped = _internal_vectors(case / init["time"] / "U")
-    assert np.max(np.abs(mapped - _internal_vectors(src / init["time"] / "U"))) < 1e-9
-    assert not list((case / init["time"]).glob("*Mean"))  # the source's averages are dropped
+    mapped = _internal_vectors(case / init.time / "U")
+    assert np.max(np.abs(mapped - _internal_vectors(src / init.time / "U"))) < 1e-9
+    assert not list((case / init.time).glob("*Mean"))  # the source's averages are dropped
     first = float(re.search(r"^Time = (\S+)", (case / "log.pisoFoam").read_text(), re.M)[1])
     assert t_src < first < t_src + 2 * spec.dt_initial
     assert info["status"] == "finished" and info["steps"] == round(0.3 / spec.dt_initial)
