@@ -50,8 +50,8 @@ COST_S_PER_POINT_LOG2 = {"none": 9.74e-08, "mirror": 1.01e-07}
 # tests/jobs/test_run_job.py checks the two agree).
 PARTICLE_STEPS_PER_CORE_SECOND = {2: 1.10e6, 3: 3.09e5}
 SAFETY = 1.5  # the wall limit over the estimate: halos, transposes, gather, a slower node
-MARKER = "job.json"
-TOOL = "hrsph_ref job"
+MARKER = outdirs.JOB_MARKER
+TOOL = outdirs.JOB_TOOL
 RUN_DIR = "run"
 GB = 1e9
 # Parameters that name a file: made absolute, since the job runs in its directory.
@@ -297,12 +297,8 @@ KINDS = {"reference": reference_job, "run": run_job}
 
 
 def is_job_dir(d: Path) -> bool:
-    """d carries the marker this command writes."""
-    try:
-        meta = json.loads((Path(d) / MARKER).read_text())
-    except (OSError, ValueError):
-        return False
-    return isinstance(meta, dict) and meta.get("tool") == TOOL
+    """d carries the marker this command writes (outdirs knows it as a job directory)."""
+    return outdirs.made_by(Path(d)) == TOOL
 
 
 def check_job_dir(out: Path, force: bool) -> Path:
@@ -310,21 +306,7 @@ def check_job_dir(out: Path, force: bool) -> Path:
     empty, or with force a job directory whose run no live process is writing."""
     from . import rundir
 
-    p = outdirs.check_target(out, "--out")
-    if not (p.is_dir() and any(p.iterdir())):
-        return p
-    if not force:
-        raise outdirs.OutDirError(f"--out {out} exists and is not empty: choose another "
-                                  "directory, or pass --force to replace the job in it")
-    if not is_job_dir(p):
-        owner = outdirs.made_by(p)
-        if owner is not None:
-            raise outdirs.OutDirError(f"--out {out} is {outdirs.TOOLS[owner][0]}, not a job "
-                                      "directory: refused")
-        raise outdirs.OutDirError(
-            f"--out {out} exists and is not a job directory (no {MARKER} written by `hrsph_ref "
-            "job`): refused, since --force replaces only what this command made; choose "
-            "another directory or remove it yourself")
+    p = outdirs.check_replaceable(out, "--out", TOOL, force)
     if (p / RUN_DIR).exists():  # the job's run: an hrsph_ref run, and not being written
         rundir.check(p / RUN_DIR, resume=False, force=True)
     return p

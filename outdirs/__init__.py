@@ -33,6 +33,8 @@ CASE_MARKER = "case.json"  # foamcases: the case's parameters
 REPORT_MARKER = ".analysis-report"  # analysis: written first into every report directory
 STUDY_MARKER = "study_run.json"  # study: a run's committed results
 RUN_MARKER = "summary.json"  # hrsph_ref: the run summary, with "tool": "hrsph_ref"
+JOB_MARKER = "job.json"  # hrsph_ref job: the job's command and estimate
+JOB_TOOL = "hrsph_ref job"  # the tool key of a job directory, and its marker's "tool"
 
 
 class OutDirError(ValueError):
@@ -76,12 +78,17 @@ def _is_hrsph_run(d: Path) -> bool:
             and (isinstance(p.get("solver"), dict) or isinstance(p.get("reference"), dict)))
 
 
+def _is_hrsph_job(d: Path) -> bool:
+    return _json_key(d / JOB_MARKER, "tool") == JOB_TOOL
+
+
 # Tool name -> (what its directory is called, the test that a directory is one).
 TOOLS: dict[str, tuple[str, Callable[[Path], bool]]] = {
     "foamcases": ("a foamcases case", _is_case),
     "analysis": ("an analysis report", _is_report),
     "study": ("a study run's results", _is_study_run),
     "hrsph_ref": ("an hrsph_ref run", _is_hrsph_run),
+    JOB_TOOL: ("an hrsph_ref job directory", _is_hrsph_job),
 }
 
 
@@ -89,7 +96,7 @@ def made_by(d: Path) -> str | None:
     """The tool whose marker the directory carries (a study run is also a report: study
     wins), or None."""
     d = Path(d)
-    for tool in ("study", "foamcases", "analysis", "hrsph_ref"):
+    for tool in ("study", "foamcases", "analysis", "hrsph_ref", JOB_TOOL):
         if TOOLS[tool][1](d):
             return tool
     return None
@@ -146,7 +153,8 @@ def _refuse_contents(p: Path, what: str, tool: str) -> None:
 
 def _marker_name(tool: str) -> str:
     return {"foamcases": CASE_MARKER, "analysis": REPORT_MARKER, "study": STUDY_MARKER,
-            "hrsph_ref": f"{RUN_MARKER} naming hrsph_ref"}[tool]
+            "hrsph_ref": f"{RUN_MARKER} naming hrsph_ref",
+            JOB_TOOL: f"{JOB_MARKER} written by `hrsph_ref job`"}[tool]
 
 
 def _nonempty(p: Path) -> bool:

@@ -151,7 +151,7 @@ def test_job_directory_is_replaced_only_with_force_and_only_a_jobs(tmp_path, cap
     # an hrsph_ref run is not a job directory either
     solver.run(case, case.params(**CP), SolverParams(), tmp_path / "a_run", progress=False)
     assert main(write_job(tmp_path / "a_run", "--force")) == 2
-    assert "is an hrsph_ref run, not a job directory" in capsys.readouterr().err
+    assert "is an hrsph_ref run, not an hrsph_ref job directory" in capsys.readouterr().err
     assert (tmp_path / "a_run/checkpoint.npz").exists()
 
 

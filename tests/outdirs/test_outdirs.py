@@ -171,3 +171,22 @@ def test_a_live_processes_swap_is_left_alone(tmp_path):
     with replacing(d, "--out", "analysis", force=True) as tmp:
         (tmp / ".analysis-report").write_text("")
     assert busy.is_dir()
+
+
+def test_an_hrsph_job_directory_is_known_by_its_marker(tmp_path):
+    job = tmp_path / "job"
+    job.mkdir()
+    (job / "job.json").write_text(json.dumps({"tool": "hrsph_ref job", "kind": "run"}))
+    (job / "job.slurm").write_text("#!/bin/bash\n")
+    assert made_by(job) == "hrsph_ref job"
+    # another tool's --force does not replace it, and says what it is
+    for tool in ("analysis", "hrsph_ref", "study"):
+        with pytest.raises(OutDirError, match="is an hrsph_ref job directory, not"):
+            check_replaceable(job, "--out", tool, force=True)
+    assert check_replaceable(job, "--out", "hrsph_ref job", force=True) == job.resolve()
+    # a job.json that another program wrote is no job directory
+    (job / "job.json").write_text(json.dumps({"tool": "slurm-helper"}))
+    assert made_by(job) is None
+    with pytest.raises(OutDirError, match="no job.json written by `hrsph_ref job`"):
+        check_replaceable(job, "--out", "hrsph_ref job", force=True)
+    assert (job / "job.slurm").exists()
