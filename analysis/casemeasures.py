@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+
+from foamcases.caserecord import CaseRecord, Derived
+from foamcases.spec import CaseSpec
 
 from . import corefit, facelayers, measures
 from .cylindrical import vortex_centre_line
@@ -34,6 +38,7 @@ from .readers import (
     MissingData,
     damaged,
     latest_sample_time,
+    read_case_record,
     read_line,
     read_plane,
     read_probe,
@@ -55,42 +60,51 @@ def finite(x: float | None) -> float | None:
 
 @dataclass(frozen=True)
 class CaseInputs:
-    """What every measure needs of a case: its folder and its case.json record."""
+    """What every measure needs of a case: its folder and its case.json record (typed)."""
 
     case: Path
-    rec: dict
+    record: CaseRecord
+
+    @classmethod
+    def of(cls, case: Path) -> CaseInputs:
+        return cls(Path(case), read_case_record(case))
+
+    @cached_property
+    def rec(self) -> dict:
+        """The record's JSON form, for the measures that index it (analysis.features)."""
+        return self.record.to_dict()
 
     @property
-    def spec(self) -> dict:
-        return self.rec["spec"]
+    def spec(self) -> CaseSpec:
+        return self.record.spec
 
     @property
-    def derived(self) -> dict:
-        return self.rec["derived"]
+    def derived(self) -> Derived:
+        return self.record.derived
 
     @property
     def R(self) -> float:
-        return self.spec["R"]
+        return self.spec.R
 
     @property
     def V_b(self) -> float:
-        return self.derived["V_b"]
+        return self.derived.V_b
 
     @property
     def nu(self) -> float:
-        return self.derived["nu"]
+        return self.derived.nu
 
     @property
     def t_scale(self) -> float:
         """The time unit T = L_c / V_b."""
-        return self.spec["L_c"] / self.spec["V_b"]
+        return self.spec.L_c / self.spec.V_b
 
     @property
-    def planes(self) -> list[float]:
-        return self.rec["planes_z_over_R"]
+    def planes(self) -> tuple[float, ...]:
+        return self.record.planes_z_over_R
 
     def in_window(self, t: str) -> bool:
-        return self.spec["T_1"] < float(t) / self.t_scale <= self.spec["T_2"] + 1e-9
+        return self.spec.T_1 < float(t) / self.t_scale <= self.spec.T_2 + 1e-9
 
 
 def window(ci: CaseInputs) -> Window:
@@ -99,7 +113,7 @@ def window(ci: CaseInputs) -> Window:
         t_mean = latest_sample_time(ci.case, "planes", need="UMean")
     except MissingData as exc:
         return Window(notes={"averaging_window": str(exc)})
-    return Window(t_mean, ci.spec["T_1"], float(t_mean) / ci.t_scale)
+    return Window(t_mean, ci.spec.T_1, float(t_mean) / ci.t_scale)
 
 
 def _whole(values: list, n: int) -> list | None:

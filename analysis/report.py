@@ -30,7 +30,7 @@ from .measured import (
     Window,
     profiles_summary,
 )
-from .readers import MissingData, case_record, fluid_volume
+from .readers import MissingData, fluid_volume
 
 FIT_RADIUS = cm.FIT_RADIUS  # the radius of the profile fits, for readers of stored profiles
 
@@ -92,18 +92,18 @@ class CaseResult:
 
 def _base_summary(ci: cm.CaseInputs) -> dict:
     """The summary's keys in their order, each null until its measure fills it."""
-    rec, spec, der = ci.rec, ci.spec, ci.derived
+    spec, der = ci.spec, ci.derived
     lines = {k: None for k in PROFILE_LINES}
     return {
         "path": str(ci.case.resolve()),
-        "opening": spec["opening"],
-        "model": spec["model"],
-        "mesh": spec["mesh"] if spec.get("resolution") is None else "custom",
-        "cells": der["cells"],
-        "fluid_volume": fluid_volume(rec),  # with cells, the mean cell size of a mesh
-        "Re": spec["Re"],
-        "S_d": der["S_d"],
-        "planes_z_over_R": rec["planes_z_over_R"],
+        "opening": spec.opening,
+        "model": spec.model,
+        "mesh": spec.mesh if spec.resolution is None else "custom",
+        "cells": der.cells,
+        "fluid_volume": fluid_volume(ci.record),  # with cells, the mean cell size of a mesh
+        "Re": spec.Re,
+        "S_d": der.S_d,
+        "planes_z_over_R": list(ci.planes),
         "swirl_number": None,
         "F_zz_norm": None,
         "F_theta_z_norm": None,
@@ -118,7 +118,7 @@ def _base_summary(ci: cm.CaseInputs) -> dict:
         "separation_length_over_R": None,
         "separation_zone_over_R": None,
         "stat_error": None,
-        "boundary_layer_delta_over_R": measures.boundary_layer_delta(spec["Re"]),
+        "boundary_layer_delta_over_R": measures.boundary_layer_delta(spec.Re),
         "averaging_window": None,
         "sample_time": None,
         "cost": None,
@@ -129,7 +129,7 @@ def measure_case(case: Path, name: str | None = None, full_field: bool = True) -
     """Every measure of one case (analysis.casemeasures, analysis.features), each into its
     record, and the summary.json entry of them all."""
     case = Path(case)
-    ci = cm.CaseInputs(case, case_record(case))
+    ci = cm.CaseInputs.of(case)
     s = _base_summary(ci)
     notes: dict[str, str] = {}
     s["notes"] = notes
