@@ -74,11 +74,10 @@ MAIN = ("DOEM", "DOEMvw")
 
 def source_T(source: Path) -> float:
     sys.path.insert(0, str(ROOT))
-    from foamcases.dictionaries import read_case
+    from foamcases.caserecord import CaseRecord
     from foamcases.runner import latest_time
 
-    spec, _ = read_case(source)
-    return latest_time(source) / spec.t_scale
+    return latest_time(source) / CaseRecord.read(source).spec.t_scale
 
 
 def set_option(case: Path, key: str, value: str) -> None:
