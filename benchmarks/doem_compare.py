@@ -342,7 +342,7 @@ def cmd_analyse(a: argparse.Namespace) -> int:
         rel = str(RESULTS.relative_to(ROOT))  # the results folder only, never a case
         subprocess.run(["git", "add", rel, "docs/les-models.md"], cwd=ROOT, check=True)
         subprocess.run(["git", "commit", "-m", f"DOEM comparison results: {', '.join(out)}",
-                        "--", rel], cwd=ROOT, check=True)
+                        "--", rel, "docs/les-models.md"], cwd=ROOT, check=True)
     return 0
 
 
