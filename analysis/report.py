@@ -32,8 +32,6 @@ from .measured import (
 )
 from .readers import MissingData, fluid_volume
 
-FIT_RADIUS = cm.FIT_RADIUS  # the radius of the profile fits, for readers of stored profiles
-
 
 class ReportError(RuntimeError):
     pass
@@ -152,10 +150,7 @@ def measure_case(case: Path, name: str | None = None, full_field: bool = True) -
     result.stat_error = take(cm.stat_error(ci, result.window))
     result.meridional_plane = take(cm.meridional(ci))
     features.measure(case, ci.rec, s, notes, result.why_null, result.extra, full_field)
-    cost = cm.cost(ci)
-    if "cost" in notes:  # a feature measure's reason stands
-        cost.notes.pop("cost", None)
-    result.cost = take(cost)
+    result.cost = take(cm.cost(ci))
     return result
 
 

@@ -25,9 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from analysis import corefit, figures
+from analysis.casemeasures import FIT_RADIUS
 from analysis.formatting import fmt as format_value
 from analysis.measured import Fluxes, PlaneFluxes
-from analysis.report import FIT_RADIUS, CaseResult, compare
+from analysis.report import CaseResult, compare
 from foamcases.models import MODELS as LES_MODELS
 
 from . import flowfeatures

@@ -49,7 +49,7 @@ def _stored() -> list[tuple[str, dict]]:
 def test_there_are_stored_summaries_with_both_flux_sources():
     sources = {s.get("flux_source") for _, s in _stored() if s["swirl_number"] is not None}
     assert len(SUMMARIES) >= 10
-    assert {"face layers", "cuts"} <= sources or "face layers" in sources
+    assert "face layers" in sources  # the round trip covers the cut beside the layers
 
 
 @pytest.mark.parametrize("name,s", _stored(), ids=[n for n, _ in _stored()])
